@@ -1,0 +1,30 @@
+"""vertexflow: fast simulation and analysis of active vertex models of epithelial tissue.
+
+Implements Lin, Merkel & Rupprecht, "Tissue fluidization by cell-shape-controlled active
+stresses": a periodic 2D vertex model in which every cell exerts the active stress
+``-beta Q`` along its own shape tensor Q.
+"""
+
+from importlib.metadata import PackageNotFoundError, version as _version
+
+from .box import Box
+from .builders import from_arrays, hexagonal, single_cell, voronoi
+from .errors import MeshError, ParameterError, SimulationError, TrajectoryError, VertexflowError
+from .geometry import (
+    SHAPE_TENSORS,
+    cell_areas,
+    cell_centres,
+    cell_perimeters,
+    compute_geometry,
+    elongation,
+    shape_tensors,
+)
+from .forces import forces_from_cell_stress
+from .mesh import Tissue
+from .model import VertexModel
+from .stress import cell_stress, tissue_stress
+
+try:
+    __version__ = _version("vertexflow")
+except PackageNotFoundError:  # running from a source tree without installation
+    __version__ = "0.0.0+unknown"

@@ -1,0 +1,147 @@
+"""The simulation box: every geometric computation goes through it.
+
+A box is a small immutable object with a float64 parameter vector ``box.params``
+``[Lx, Ly, strain, periodic]`` that the numba kernels receive.  Two kernel functions,
+:func:`min_image` (the displacement between two points) and :func:`wrap` (the image of a
+point inside the box), are the only places where periodicity enters the code, in the
+spirit of jax-md's ``space`` module.
+
+Three boundary conditions share this one abstraction:
+
+* ``Box.periodic(Lx, Ly)``: a rectangular periodic box (``strain = 0``);
+* ``Box.periodic(Lx, Ly, strain=g)``: a Lees-Edwards sheared periodic box: the image of
+  the box above is shifted by ``g * Ly`` along x (supplement, Sec. I.C.1);
+* ``Box.free()``: no box at all (free boundary); displacements are plain differences.
+
+Lengths are in units of sqrt(A0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .errors import ParameterError
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def min_image(dx, dy, box):
+    """Minimum-image displacement ``(dx, dy)`` in the box ``box = [Lx, Ly, strain, periodic]``.
+
+    Lees-Edwards convention (supplement, Sec. I.C.1): first the y image is removed,
+    shifting x by ``strain * Ly`` per image, then the x image.  For ``strain = 0`` this is
+    the ordinary rectangular minimum image; for ``periodic = 0`` it returns ``(dx, dy)``.
+    """
+    if box[3] == 0.0:
+        return dx, dy
+    ny = np.floor(dy / box[1] + 0.5)
+    dy = dy - ny * box[1]
+    dx = dx - ny * box[2] * box[1]
+    dx = dx - np.floor(dx / box[0] + 0.5) * box[0]
+    return dx, dy
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def wrap(x, y, box):
+    """Image of the point ``(x, y)`` inside the primary cell ``[0, Lx) x [0, Ly)``."""
+    if box[3] == 0.0:
+        return x, y
+    ny = np.floor(y / box[1])
+    y = y - ny * box[1]
+    x = x - ny * box[2] * box[1]
+    x = x - np.floor(x / box[0]) * box[0]
+    return x, y
+
+
+@njit(cache=True, error_model="numpy")
+def wrap_positions(positions, box):
+    """Wrap every row of ``positions`` (n, 2) into the primary cell, in place."""
+    for i in range(positions.shape[0]):
+        positions[i, 0], positions[i, 1] = wrap(positions[i, 0], positions[i, 1], box)
+
+
+@dataclass(frozen=True)
+class Box:
+    """A periodic (optionally sheared) rectangular box, or no box (free boundary).
+
+    Parameters
+    ----------
+    Lx, Ly : float
+        Box side lengths in units of sqrt(A0) (ignored for a free boundary).
+    strain : float
+        Lees-Edwards simple shear strain gamma_xy (dimensionless).
+    periodic : bool
+        False for a free boundary (no box).
+    """
+
+    Lx: float = 0.0
+    Ly: float = 0.0
+    strain: float = 0.0
+    periodic: bool = False
+
+    @classmethod
+    def periodic_box(cls, Lx: float, Ly: float, strain: float = 0.0) -> "Box":
+        """A periodic box of sides ``Lx`` x ``Ly`` with Lees-Edwards ``strain``."""
+        for name, value in (("Lx", Lx), ("Ly", Ly)):
+            if not np.isfinite(value) or value <= 0:
+                raise ParameterError(
+                    f"box side {name} = {value!r}; expected a finite positive length "
+                    "(units of sqrt(A0))"
+                )
+        if not np.isfinite(strain):
+            raise ParameterError(f"box strain = {strain!r}; expected a finite number")
+        return cls(float(Lx), float(Ly), float(strain), True)
+
+    @classmethod
+    def free(cls) -> "Box":
+        """No box: a free boundary, where edges may have a cell on one side only."""
+        return cls(0.0, 0.0, 0.0, False)
+
+    @property
+    def params(self) -> np.ndarray:
+        """The vector ``[Lx, Ly, strain, periodic]`` passed to the numba kernels."""
+        return np.array(
+            [self.Lx, self.Ly, self.strain, 1.0 if self.periodic else 0.0], dtype=np.float64
+        )
+
+    @property
+    def area(self) -> float:
+        """Box area ``Lx * Ly`` (a sheared box keeps its area); ``nan`` without a box."""
+        return self.Lx * self.Ly if self.periodic else float("nan")
+
+    def scaled(self, factor: float) -> "Box":
+        """The box with both sides multiplied by ``factor`` (the strain is unchanged)."""
+        if not self.periodic:
+            return self
+        return Box(self.Lx * factor, self.Ly * factor, self.strain, True)
+
+    def with_strain(self, strain: float) -> "Box":
+        """The same box with Lees-Edwards strain ``strain``."""
+        if not self.periodic:
+            raise ParameterError("a free boundary (no box) cannot be sheared; use a periodic box")
+        return Box.periodic_box(self.Lx, self.Ly, strain)
+
+    def displacement(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Minimum-image vectors ``b - a`` for arrays of points of shape (..., 2)."""
+        d = np.asarray(b, dtype=np.float64) - np.asarray(a, dtype=np.float64)
+        if not self.periodic:
+            return d
+        d = d.copy()
+        ny = np.floor(d[..., 1] / self.Ly + 0.5)
+        d[..., 1] -= ny * self.Ly
+        d[..., 0] -= ny * self.strain * self.Ly
+        d[..., 0] -= np.floor(d[..., 0] / self.Lx + 0.5) * self.Lx
+        return d
+
+    def to_dict(self) -> dict:
+        return {"Lx": self.Lx, "Ly": self.Ly, "strain": self.strain, "periodic": self.periodic}
+
+    @classmethod
+    def from_params(cls, params) -> "Box":
+        """Inverse of :attr:`params`."""
+        Lx, Ly, strain, periodic = (float(v) for v in params)
+        if periodic:
+            return cls.periodic_box(Lx, Ly, strain)
+        return cls.free()
