@@ -1,7 +1,7 @@
 """The simulation box: every geometric computation goes through it.
 
 A box is a small immutable object with a float64 parameter vector ``box.params``
-``[Lx, Ly, strain, periodic]`` that the numba kernels receive.  Two kernel functions,
+``[Lx, Ly, strain, periodic, 1/Lx, 1/Ly]`` that the numba kernels receive.  Two kernel functions,
 :func:`min_image` (the displacement between two points) and :func:`wrap` (the image of a
 point inside the box), are the only places where periodicity enters the code, in the
 spirit of jax-md's ``space`` module.
@@ -28,7 +28,7 @@ from .errors import ParameterError
 
 @njit(cache=True, inline="always", error_model="numpy")
 def min_image(dx, dy, box):
-    """Minimum-image displacement ``(dx, dy)`` in the box ``box = [Lx, Ly, strain, periodic]``.
+    """Minimum-image displacement ``(dx, dy)`` in the box ``box = [Lx, Ly, strain, periodic, 1/Lx, 1/Ly]``.
 
     Lees-Edwards convention (supplement, Sec. I.C.1): first the y image is removed,
     shifting x by ``strain * Ly`` per image, then the x image.  For ``strain = 0`` this is
@@ -36,10 +36,10 @@ def min_image(dx, dy, box):
     """
     if box[3] == 0.0:
         return dx, dy
-    ny = np.floor(dy / box[1] + 0.5)
+    ny = np.floor(dy * box[5] + 0.5)
     dy = dy - ny * box[1]
     dx = dx - ny * box[2] * box[1]
-    dx = dx - np.floor(dx / box[0] + 0.5) * box[0]
+    dx = dx - np.floor(dx * box[4] + 0.5) * box[0]
     return dx, dy
 
 
@@ -48,10 +48,14 @@ def wrap(x, y, box):
     """Image of the point ``(x, y)`` inside the primary cell ``[0, Lx) x [0, Ly)``."""
     if box[3] == 0.0:
         return x, y
-    ny = np.floor(y / box[1])
+    ny = np.floor(y * box[5])
     y = y - ny * box[1]
     x = x - ny * box[2] * box[1]
-    x = x - np.floor(x / box[0]) * box[0]
+    x = x - np.floor(x * box[4]) * box[0]
+    if x >= box[0]:  # x * (1/Lx) may round up for x just below Lx
+        x -= box[0]
+    if y >= box[1]:
+        y -= box[1]
     return x, y
 
 
@@ -101,10 +105,10 @@ class Box:
 
     @property
     def params(self) -> np.ndarray:
-        """The vector ``[Lx, Ly, strain, periodic]`` passed to the numba kernels."""
-        return np.array(
-            [self.Lx, self.Ly, self.strain, 1.0 if self.periodic else 0.0], dtype=np.float64
-        )
+        """The vector ``[Lx, Ly, strain, periodic, 1/Lx, 1/Ly]`` passed to the numba kernels."""
+        if not self.periodic:
+            return np.zeros(6)
+        return np.array([self.Lx, self.Ly, self.strain, 1.0, 1.0 / self.Lx, 1.0 / self.Ly])
 
     @property
     def area(self) -> float:
@@ -141,7 +145,7 @@ class Box:
     @classmethod
     def from_params(cls, params) -> "Box":
         """Inverse of :attr:`params`."""
-        Lx, Ly, strain, periodic = (float(v) for v in params)
+        Lx, Ly, strain, periodic = (float(v) for v in params[:4])
         if periodic:
             return cls.periodic_box(Lx, Ly, strain)
         return cls.free()

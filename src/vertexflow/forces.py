@@ -31,7 +31,7 @@ Forces are in units of K_A A0^(3/2).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
 from .geometry import compute_geometry
 
@@ -52,39 +52,54 @@ def model_cell_coefficients(area, perimeter, q_active, params, area_stress, tens
 
 
 @njit(cache=True, error_model="numpy")
-def distribute_forces(he_src, he_next, he_prev, cell_he, edge_vec, edge_len,
+def distribute_forces(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_inv,
                       area_stress, tension, forces):
-    """Overwrite ``forces`` (V, 2) with ``F_i = -sum_J [Sigma_J . dA_J/dr_i + T_J dP_J/dr_i]``."""
+    """Overwrite ``forces`` (V, 2) with ``F_i = -sum_J [Sigma_J . dA_J/dr_i + T_J dP_J/dr_i]``.
+
+    Evaluated edge by edge: for the edge i -> j (vector e, unit vector t) with cell 1 on
+    its left and cell 2 on its right (a missing cell counts as Sigma = 0, T = 0),
+
+        F_i += -(Sigma_1 - Sigma_2) . perp(e)/2 + (T_1 + T_2) t,
+        F_j += -(Sigma_1 - Sigma_2) . perp(e)/2 - (T_1 + T_2) t,
+
+    with perp(e) = (e_y, -e_x).  This is the per-vertex rule above regrouped: each edge
+    enters dA/dr of both its end vertices with perp(e)/2 and dP/dr with -+t.
+    """
     forces[:, :] = 0.0
-    for c in range(cell_he.shape[0]):
-        sxx = area_stress[c, 0]
-        sxy = area_stress[c, 1]
-        syy = area_stress[c, 2]
-        tc = tension[c]
-        h0 = cell_he[c]
-        hp = he_prev[h0]
-        ein_x = edge_vec[hp, 0]
-        ein_y = edge_vec[hp, 1]
-        lin = edge_len[hp]
-        h = h0
-        while True:
-            eout_x = edge_vec[h, 0]
-            eout_y = edge_vec[h, 1]
-            lout = edge_len[h]
-            # dA/dr_i = 1/2 perp(r+ - r-), r+ - r- = e_in + e_out
-            dax = 0.5 * (ein_y + eout_y)
-            day = -0.5 * (ein_x + eout_x)
-            dpx = ein_x / lin - eout_x / lout
-            dpy = ein_y / lin - eout_y / lout
-            i = he_src[h]
-            forces[i, 0] -= sxx * dax + sxy * day + tc * dpx
-            forces[i, 1] -= sxy * dax + syy * day + tc * dpy
-            ein_x = eout_x
-            ein_y = eout_y
-            lin = lout
-            h = he_next[h]
-            if h == h0:
-                break
+    for k in range(edges.shape[0]):
+        h = uint64(edges[k])
+        c1 = he_cell[h]
+        c2 = he_cell[uint64(he_twin[h])]
+        sxx = 0.0
+        sxy = 0.0
+        syy = 0.0
+        tt = 0.0
+        if c1 >= 0:
+            u1 = uint64(c1)
+            sxx = area_stress[u1, 0]
+            sxy = area_stress[u1, 1]
+            syy = area_stress[u1, 2]
+            tt = tension[u1]
+        if c2 >= 0:
+            u2 = uint64(c2)
+            sxx -= area_stress[u2, 0]
+            sxy -= area_stress[u2, 1]
+            syy -= area_stress[u2, 2]
+            tt += tension[u2]
+        ex = edge_vec[h, 0]
+        ey = edge_vec[h, 1]
+        inv = edge_inv[h]
+        # -(Sigma_1 - Sigma_2) . perp(e)/2 with perp(e) = (ey, -ex)
+        ax = -0.5 * (sxx * ey - sxy * ex)
+        ay = -0.5 * (sxy * ey - syy * ex)
+        tx = tt * ex * inv
+        ty = tt * ey * inv
+        i = uint64(he_src[h])
+        j = uint64(he_tgt[h])
+        forces[i, 0] += ax + tx
+        forces[i, 1] += ay + ty
+        forces[j, 0] += ax - tx
+        forces[j, 1] += ay - ty
 
 
 @njit(cache=True, error_model="numpy")
@@ -115,6 +130,6 @@ def forces_from_cell_stress(tissue, sigma) -> np.ndarray:
     geom = compute_geometry(tissue)
     area_stress = np.ascontiguousarray(np.stack([sigma[:, 0, 0], sigma[:, 0, 1], sigma[:, 1, 1]], 1))
     forces = np.zeros((tissue.n_verts, 2))
-    distribute_forces(tissue.he_src, tissue.he_next, tissue.he_prev, tissue.cell_he,
-                      geom.edge_vec, geom.edge_len, area_stress, np.zeros(tissue.n_cells), forces)
+    distribute_forces(tissue.he_src, tissue.he_tgt, tissue.he_cell, tissue.he_twin, tissue.edges,
+                      geom.edge_vec, geom.edge_inv, area_stress, np.zeros(tissue.n_cells), forces)
     return forces

@@ -165,6 +165,16 @@ class Tissue:
     def n_edges(self) -> int:
         return self.n_half_edges // 2
 
+    @property
+    def edges(self) -> np.ndarray:
+        """One half-edge of every edge (``h < twin[h]``).  T1 flips keep twin pairs, so
+        this list never changes during a run."""
+        cached = self.__dict__.get("_edges")
+        if cached is None or cached.shape[0] != self.n_edges:
+            cached = np.flatnonzero(self.he_twin > np.arange(self.n_half_edges)).astype(np.int64)
+            self.__dict__["_edges"] = cached
+        return cached
+
     def cell_vertices(self, cell: int) -> np.ndarray:
         """The vertex indices of ``cell`` in counterclockwise order."""
         out = []

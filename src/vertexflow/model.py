@@ -125,6 +125,6 @@ def _model_forces(tissue, params: np.ndarray, geom: Geometry) -> np.ndarray:
     tension = np.empty(tissue.n_cells)
     model_cell_coefficients(geom.area, geom.perimeter, geom.q_active, params, area_stress, tension)
     forces = np.empty((tissue.n_verts, 2))
-    distribute_forces(tissue.he_src, tissue.he_next, tissue.he_prev, tissue.cell_he,
-                      geom.edge_vec, geom.edge_len, area_stress, tension, forces)
+    distribute_forces(tissue.he_src, tissue.he_tgt, tissue.he_cell, tissue.he_twin, tissue.edges,
+                      geom.edge_vec, geom.edge_inv, area_stress, tension, forces)
     return forces

@@ -1,0 +1,661 @@
+"""Observables of the tissue: hexatic order, vertex coordination, g6(r), T1 rate, elongation.
+
+Definitions follow the paper (main text, and supplement Sec. I.D "Quantification") with the
+conventions fixed in MODEL.md, section "Observables":
+
+* hexatic order of cell j (:func:`cell_hexatic`) and of the tissue (:func:`psi6`)
+
+  .. math::
+
+      \\Psi_j = \\frac{1}{N_j} \\sum_{k \\in \\mathrm{nb}(j)} e^{6 i \\theta_{jk}},
+      \\qquad \\psi_6 = \\Big| \\frac{1}{N} \\sum_j \\Psi_j \\Big|,
+
+  with :math:`\\theta_{jk}` the angle of the vector between the vertex-averaged centres
+  of cells j and k;
+* bond-orientational correlation (:func:`g6`, supplement Eq. for g6)
+
+  .. math::
+
+      g_6(r) = \\frac{\\mathrm{Re} \\langle \\Psi_i \\bar\\Psi_j
+                      \\rangle_{|r_{ij}| \\in \\mathrm{bin}}}
+                    {\\langle |\\Psi_i|^2 \\rangle};
+
+* mean vertex coordination Z (:func:`coordination`, supplement Sec. "Coordination number
+  Z"): vertices closer than 0.01 form clusters; a cluster's coordination is the number of
+  edges leaving it; Z is the mean over clusters;
+* T1 rate :math:`k_{T1} = N_{T1} / (N_{cells} \\tau)` over a trailing window, repeated
+  T1s excluded (:class:`T1RateCounter`, supplement Eq. for k_T1);
+* mean elongation :math:`q = \\langle \\sqrt{2 \\mathrm{tr} Q_J^2} \\rangle_J`
+  (:func:`mean_elongation`, main text Eq. 3).
+
+Lengths are in sqrt(A0), times in gamma/(K_A A0).  The numba kernels (module level,
+``cache=True``) work on the flat half-edge arrays of :class:`~vertexflow.mesh.Tissue`; the
+public functions validate their input and call them.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+from numba import njit
+
+from .box import min_image
+from .errors import ParameterError
+from .geometry import Geometry, compute_geometry, elongation
+from .mesh import Tissue
+
+#: Distance below which two vertices belong to one cluster (supplement, Sec. on Z).
+Z_THRESHOLD = 0.01
+#: Observation window of the T1 rate (supplement: tau = 100 for Fig. 1).
+T1_WINDOW = 100.0
+
+
+# ====================================================================== kernels
+@njit(cache=True, error_model="numpy")
+def edge_midpoint_offsets_kernel(positions, he_src, he_tgt, he_next, cell_he, box, out):
+    """Fill ``out[h]`` (H, 2), for every half-edge h of a cell, with the offset of the
+    midpoint of h from the vertex mean of its cell.
+
+    The cell polygon is unwrapped from its first vertex by summing the minimum images of
+    its edge vectors (exactly as :func:`~vertexflow.geometry.cell_geometry_kernel` does), so
+    the offsets are exact for cells crossing a periodic (or Lees-Edwards) boundary.  Rows of
+    boundary half-edges (no cell) are left untouched.
+    """
+    for c in range(cell_he.shape[0]):
+        h0 = cell_he[c]
+        ox = 0.0
+        oy = 0.0
+        mx = 0.0
+        my = 0.0
+        n = 0
+        h = h0
+        while True:
+            s = he_src[h]
+            t = he_tgt[h]
+            dx, dy = min_image(positions[t, 0] - positions[s, 0],
+                               positions[t, 1] - positions[s, 1], box)
+            out[h, 0] = ox + 0.5 * dx
+            out[h, 1] = oy + 0.5 * dy
+            mx += ox
+            my += oy
+            ox += dx
+            oy += dy
+            n += 1
+            h = he_next[h]
+            if h == h0:
+                break
+        mx /= n
+        my /= n
+        h = h0
+        while True:
+            out[h, 0] -= mx
+            out[h, 1] -= my
+            h = he_next[h]
+            if h == h0:
+                break
+
+
+@njit(cache=True, error_model="numpy")
+def hexatic_kernel(positions, he_src, he_tgt, he_cell, he_next, he_twin, cell_he, box,
+                   psi, n_bonds):
+    """Fill ``psi`` (C,) complex128 with Psi_j and ``n_bonds`` (C,) int64 with N_j.
+
+    Every half-edge h of cell j whose twin belongs to a cell k (boundary half-edges with
+    ``he_cell == -1`` are skipped) is one bond j -> k, with the exact centre difference
+
+        r_k - r_j = (mid(h) - r_j) - (mid(twin h) - r_k),
+
+    both offsets from :func:`edge_midpoint_offsets_kernel` (no minimum image of the centre
+    difference itself is taken).  ``Psi_j = (1/N_j) sum exp(6 i theta_jk)``; a cell without
+    any bond gets ``Psi_j = 0``.
+    """
+    n_cells = cell_he.shape[0]
+    mid = np.zeros((he_src.shape[0], 2))
+    edge_midpoint_offsets_kernel(positions, he_src, he_tgt, he_next, cell_he, box, mid)
+    for c in range(n_cells):
+        h0 = cell_he[c]
+        re = 0.0
+        im = 0.0
+        n = 0
+        h = h0
+        while True:
+            t = he_twin[h]
+            if he_cell[t] >= 0:
+                dx = mid[h, 0] - mid[t, 0]
+                dy = mid[h, 1] - mid[t, 1]
+                theta = np.arctan2(dy, dx)
+                re += np.cos(6.0 * theta)
+                im += np.sin(6.0 * theta)
+                n += 1
+            h = he_next[h]
+            if h == h0:
+                break
+        n_bonds[c] = n
+        if n > 0:
+            psi[c] = complex(re / n, im / n)
+        else:
+            psi[c] = 0.0 + 0.0j
+
+
+@njit(cache=True, inline="always")
+def _find(parent, i):
+    """Root of ``i`` in the union-find forest ``parent`` (with path halving)."""
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@njit(cache=True, error_model="numpy")
+def vertex_cluster_kernel(positions, he_src, he_next, cell_he, box, threshold, labels):
+    """Cluster vertices closer than ``threshold``; fill ``labels`` (V,); return the count.
+
+    Candidate pairs are all pairs of vertices of a common cell, at their minimum-image
+    distance; a pair closer than ``threshold`` (strictly) is joined by union-find, and the
+    clusters are the connected components.  Labels run 0..n_clusters-1 in order of each
+    cluster's lowest vertex index.
+    """
+    n_verts = positions.shape[0]
+    parent = np.arange(n_verts)
+    thr2 = threshold * threshold
+    verts = np.empty(he_src.shape[0], dtype=np.int64)
+    for c in range(cell_he.shape[0]):
+        h0 = cell_he[c]
+        k = 0
+        h = h0
+        while True:
+            verts[k] = he_src[h]
+            k += 1
+            h = he_next[h]
+            if h == h0:
+                break
+        for a in range(k):
+            va = verts[a]
+            for b in range(a + 1, k):
+                vb = verts[b]
+                dx, dy = min_image(positions[vb, 0] - positions[va, 0],
+                                   positions[vb, 1] - positions[va, 1], box)
+                if dx * dx + dy * dy < thr2:
+                    ra = _find(parent, va)
+                    rb = _find(parent, vb)
+                    if ra < rb:
+                        parent[rb] = ra
+                    elif rb < ra:
+                        parent[ra] = rb
+    n_clusters = 0
+    for v in range(n_verts):
+        r = _find(parent, v)
+        if r == v:
+            labels[v] = n_clusters
+            n_clusters += 1
+        else:
+            labels[v] = labels[r]  # r < v (roots are the lowest index), already labelled
+    return n_clusters
+
+
+@njit(cache=True, error_model="numpy")
+def cluster_coordination_kernel(labels, n_clusters, he_src, he_tgt, he_twin, out):
+    """Fill ``out`` (n_clusters,) with the number of edges having exactly one end in each
+    cluster.  Each edge (pair of twin half-edges, boundary edges included) counts once."""
+    for i in range(n_clusters):
+        out[i] = 0
+    for h in range(he_src.shape[0]):
+        if h < he_twin[h]:
+            a = labels[he_src[h]]
+            b = labels[he_tgt[h]]
+            if a != b:
+                out[a] += 1
+                out[b] += 1
+
+
+@njit(cache=True, error_model="numpy")
+def g6_kernel(centre, psi, box, edges, uniform, sums, counts):
+    """Accumulate ``Re(Psi_i conj Psi_j)`` into ``sums`` and the pair count into ``counts``
+    (both (n_bins,)) over unordered pairs i < j, binned by the minimum-image centre distance
+    ``|r_ij|`` into the bins ``[edges[b], edges[b+1])``.  O(C^2).  ``uniform`` says that the
+    edges are equally spaced (the bin is then found by division, not by bisection)."""
+    n = centre.shape[0]
+    n_bins = edges.shape[0] - 1
+    lo = edges[0]
+    hi = edges[n_bins]
+    inv_dr = n_bins / (hi - lo)
+    for i in range(n):
+        xi = centre[i, 0]
+        yi = centre[i, 1]
+        pr = psi[i].real
+        pi = psi[i].imag
+        for j in range(i + 1, n):
+            dx, dy = min_image(centre[j, 0] - xi, centre[j, 1] - yi, box)
+            r = np.sqrt(dx * dx + dy * dy)
+            if r < lo or r >= hi:
+                continue
+            if uniform:
+                b = int((r - lo) * inv_dr)
+                if b >= n_bins:
+                    b = n_bins - 1
+                # guard against rounding at bin edges
+                if r < edges[b]:
+                    b -= 1
+                elif r >= edges[b + 1]:
+                    b += 1
+            else:
+                b = np.searchsorted(edges, r, side="right") - 1
+            sums[b] += pr * psi[j].real + pi * psi[j].imag
+            counts[b] += 1
+
+
+# ====================================================================== validation
+def _check_tissue(tissue) -> None:
+    if not isinstance(tissue, Tissue):
+        raise ParameterError(
+            f"tissue is a {type(tissue).__name__}; expected a vertexflow Tissue "
+            "(e.g. vf.hexagonal(...), vf.voronoi(...) or vf.from_arrays(...))"
+        )
+
+
+def _check_positive(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ParameterError(f"{name} = {value!r}; expected a positive number")
+    value = float(value)
+    if not (np.isfinite(value) and value > 0):
+        raise ParameterError(f"{name} = {value!r}; expected a finite number > 0")
+    return value
+
+
+def _kernel_arrays(tissue):
+    return (np.ascontiguousarray(tissue.positions, dtype=np.float64),
+            np.ascontiguousarray(tissue.he_src, dtype=np.int64),
+            np.ascontiguousarray(tissue.he_tgt, dtype=np.int64),
+            np.ascontiguousarray(tissue.he_cell, dtype=np.int64),
+            np.ascontiguousarray(tissue.he_next, dtype=np.int64),
+            np.ascontiguousarray(tissue.he_twin, dtype=np.int64),
+            np.ascontiguousarray(tissue.cell_he, dtype=np.int64))
+
+
+# ====================================================================== hexatic order
+def cell_hexatic(tissue) -> np.ndarray:
+    """Local hexatic order of every cell, complex array (n_cells,).
+
+    .. math::
+
+        \\Psi_j = \\frac{1}{N_j} \\sum_{k} e^{6 i \\theta_{jk}},
+        \\qquad \\theta_{jk} = \\arg(\\mathbf r_k - \\mathbf r_j)
+
+    (main text, definition of psi6; supplement Sec. "Bond-orientational correlation
+    function"; MODEL.md "Observables").  ``r_j`` is the vertex mean of cell j.
+
+    Conventions:
+
+    * the bonds of cell j are its edges whose other side is a cell; free-boundary edges
+      (no cell on the other side) are skipped.  Each shared edge counts once as a bond, so
+      ``N_j`` is the number of such edges.  In any ordinary tissue this is identical to the
+      number of distinct neighbour cells; the two differ only when two cells share more
+      than one edge (possible in tiny periodic boxes, where the edges then correspond to
+      different periodic images of the neighbour);
+    * the centre difference is computed exactly through the shared edge h,
+      ``r_k - r_j = (mid(h) - r_j) - (mid(twin h) - r_k)``, each cell polygon being
+      unwrapped from its first vertex with the box's minimum image of each edge vector.
+      It equals the minimum-image centre difference of MODEL.md whenever that is
+      unambiguous (centres closer than half the box), and stays right in sheared boxes;
+    * a cell with no bond (a lone free cell) has ``Psi_j = 0``.
+
+    Dimensionless; ``|Psi_j| <= 1``.  Example: ``vf.observables.cell_hexatic(vf.hexagonal(100,
+    noise=0))`` is 1 for every cell.
+    """
+    _check_tissue(tissue)
+    pos, src, tgt, cell, nxt, twin, cell_he = _kernel_arrays(tissue)
+    psi = np.empty(tissue.n_cells, dtype=np.complex128)
+    n_bonds = np.empty(tissue.n_cells, dtype=np.int64)
+    hexatic_kernel(pos, src, tgt, cell, nxt, twin, cell_he, tissue.box.params, psi, n_bonds)
+    return psi
+
+
+def psi6(tissue) -> float:
+    """Tissue hexatic order parameter (dimensionless, in [0, 1]).
+
+    .. math::
+
+        \\psi_6 = \\Big| \\frac{1}{N} \\sum_{j=1}^{N} \\Psi_j \\Big|
+
+    with :math:`\\Psi_j` from :func:`cell_hexatic` (main text, text after Fig. 1;
+    supplement Sec. "Bond-orientational correlation function"; MODEL.md "Observables").
+    A perfect honeycomb, in any orientation, gives 1.
+    """
+    return float(abs(np.mean(cell_hexatic(tissue))))
+
+
+def g6(tissue, bins=50, r_max=None) -> tuple[np.ndarray, np.ndarray]:
+    """Bond-orientational correlation function g6(r) (dimensionless).
+
+    .. math::
+
+        g_6(r) = \\frac{\\mathrm{Re} \\langle \\Psi_i \\bar\\Psi_j \\rangle_{i \\ne j,\\,
+                  |\\mathbf r_{ij}| \\in \\mathrm{bin}(r)}}{\\langle |\\Psi_i|^2 \\rangle_i}
+
+    (supplement, Eq. for g6 in Sec. "Bond-orientational correlation function"; MODEL.md
+    "Observables").  ``r_ij`` is the minimum-image distance between the vertex-averaged
+    cell centres (units of sqrt(A0)); the numerator averages over all pairs i != j whose
+    distance falls in the bin, the denominator over all cells.
+
+    Parameters
+    ----------
+    tissue : Tissue
+    bins : int or 1-D array
+        Number of equal bins on ``[0, r_max)``, or increasing bin edges (``r_max`` must
+        then be None; pairs outside ``[edges[0], edges[-1])`` are ignored).
+    r_max : float, optional
+        Upper end of the bins.  Default: half the smaller box side in a periodic box (beyond
+        it minimum-image distances no longer cover full circles), and the diagonal of the
+        centres' bounding box for a free boundary.
+
+    Returns
+    -------
+    r : (n_bins,) array
+        Bin centres (sqrt(A0)).
+    g : (n_bins,) array
+        g6 in every bin; NaN for a bin without pairs (and everywhere if all Psi_j = 0).
+
+    The pair loop is O(n_cells^2) (about 2 s for 1e4 cells on one core).
+    """
+    _check_tissue(tissue)
+    box = tissue.box
+    geom = compute_geometry(tissue)
+    if isinstance(bins, numbers.Integral) and not isinstance(bins, bool):
+        if bins < 1:
+            raise ParameterError(f"bins = {bins!r}; expected a number of bins >= 1 or bin edges")
+        if r_max is None:
+            if box.periodic:
+                r_max = 0.5 * min(box.Lx, box.Ly)
+            else:
+                extent = geom.centre.max(axis=0) - geom.centre.min(axis=0)
+                r_max = float(np.hypot(*extent)) * (1.0 + 1e-9) + 1e-300
+        r_max = _check_positive("r_max", r_max)
+        edges = np.linspace(0.0, r_max, int(bins) + 1)
+        uniform = True
+    else:
+        if r_max is not None:
+            raise ParameterError(
+                "r_max was given together with explicit bin edges; give either bins=<int> with "
+                "r_max, or the edges alone"
+            )
+        edges = np.asarray(bins, dtype=np.float64)
+        if edges.ndim != 1 or edges.shape[0] < 2:
+            raise ParameterError(
+                f"bins has shape {edges.shape}; expected an int or 1-D bin edges (at least 2)"
+            )
+        if not np.all(np.isfinite(edges)) or edges[0] < 0 or np.any(np.diff(edges) <= 0):
+            raise ParameterError(
+                f"bin edges {edges}; expected finite, non-negative, strictly increasing values"
+            )
+        uniform = False
+    psi = cell_hexatic(tissue)
+    sums = np.zeros(edges.shape[0] - 1)
+    counts = np.zeros(edges.shape[0] - 1, dtype=np.int64)
+    g6_kernel(np.ascontiguousarray(geom.centre), psi, box.params, edges, uniform, sums,
+              counts)
+    norm = float(np.mean(np.abs(psi) ** 2))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        values = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan) / norm
+    return 0.5 * (edges[1:] + edges[:-1]), values
+
+
+# ====================================================================== coordination
+def vertex_clusters(tissue, threshold: float = Z_THRESHOLD) -> tuple[np.ndarray, np.ndarray]:
+    """Clusters of close vertices and their coordination numbers.
+
+    Vertices closer than ``threshold`` (units of sqrt(A0)) to one another are grouped into
+    clusters, the connected components of the "closer than threshold" relation (supplement
+    Sec. "Coordination number Z"; MODEL.md "Observables").  Only pairs of vertices of a
+    common cell are tested, at their minimum-image distance: two vertices that share no
+    cell are never closer than ``threshold`` in a tissue without overlapping cells.
+
+    A cluster's coordination is the number of distinct edges with exactly one end in it,
+    which is ``k + 2`` for ``k`` three-fold vertices joined by ``k - 1`` short edges (a
+    rosette), and the vertex degree for a cluster of one vertex.  On a free boundary a
+    boundary vertex of degree 2 has coordination 2.
+
+    Returns
+    -------
+    labels : (n_verts,) int64
+        Cluster of every vertex, 0..n_clusters-1 (numbered by lowest vertex index).
+    cluster_coordination : (n_clusters,) int64
+        Coordination of every cluster.  ``cluster_coordination[labels]`` is the
+        coordination Z_i of every vertex (e.g. to mark vertices with Z_i > 3).
+    """
+    _check_tissue(tissue)
+    threshold = _check_positive("threshold", threshold)
+    pos, src, tgt, _, nxt, twin, cell_he = _kernel_arrays(tissue)
+    labels = np.empty(tissue.n_verts, dtype=np.int64)
+    n_clusters = vertex_cluster_kernel(pos, src, nxt, cell_he, tissue.box.params, threshold,
+                                       labels)
+    coord = np.empty(n_clusters, dtype=np.int64)
+    cluster_coordination_kernel(labels, n_clusters, src, tgt, twin, coord)
+    return labels, coord
+
+
+def vertex_coordination(tissue, threshold: float = Z_THRESHOLD) -> np.ndarray:
+    """Coordination Z_i of every vertex (n_verts,) int64: that of its cluster
+    (see :func:`vertex_clusters`).  Use it to mark vertices with Z_i > 3 (paper, Fig. 1b)."""
+    labels, coord = vertex_clusters(tissue, threshold)
+    return coord[labels]
+
+
+def coordination(tissue, threshold: float = Z_THRESHOLD) -> float:
+    """Mean vertex coordination number Z (dimensionless).
+
+    .. math::
+
+        Z = \\frac{1}{N_C} \\sum_{i=1}^{N_C} N(C_i)
+
+    over the clusters C_i of vertices closer than ``threshold`` (default 0.01, units of
+    sqrt(A0)), N(C_i) the number of edges leaving the cluster (supplement Sec.
+    "Coordination number Z", whose formula lacks the 1/N_C; MODEL.md "Observables").
+    A perfect honeycomb has Z = 3, a perfect rhombile tiling Z = 4.  See
+    :func:`vertex_clusters` for the clustering.
+    """
+    _, coord = vertex_clusters(tissue, threshold)
+    return float(np.mean(coord))
+
+
+# ====================================================================== elongation
+def mean_elongation(geom: Geometry, tensor: str = "edge") -> float:
+    """Mean cell elongation q (dimensionless, in [0, 1) for the edge tensor).
+
+    .. math::
+
+        q = \\frac{1}{N} \\sum_J q_J, \\qquad q_J = \\sqrt{2 \\, \\mathrm{tr} Q_J^2}
+
+    (main text Eq. 3 and the definition of q after it; MODEL.md "Observables").
+
+    Parameters
+    ----------
+    geom : Geometry
+        From :func:`~vertexflow.geometry.compute_geometry` or ``model.geometry(tissue)``.
+    tensor : {"edge", "active"}
+        ``"edge"`` (default) uses the edge shape tensor of the main text; ``"active"`` the
+        tensor that drives the active stress (``geom.q_active``, e.g. the vertex-inertia
+        tensor of supplement Sec. IV).
+    """
+    if not isinstance(geom, Geometry):
+        raise ParameterError(
+            f"geom is a {type(geom).__name__}; expected a Geometry "
+            "(vf.compute_geometry(tissue) or model.geometry(tissue))"
+        )
+    if tensor == "edge":
+        q = geom.q_edge
+    elif tensor == "active":
+        q = geom.q_active
+    else:
+        raise ParameterError(f"tensor = {tensor!r}; expected 'edge' or 'active'")
+    return float(np.mean(elongation(q)))
+
+
+# ====================================================================== T1 rate
+class T1RateCounter:
+    """T1 rate over a trailing window, repeated T1s excluded.
+
+    .. math::
+
+        k_{T1}(t) = \\frac{N_{T1}(t - \\tau, t]}{N_{cells} \\, \\min(\\tau, t - t_0)}
+
+    (supplement Eq. for k_T1 and "Method for counting T1 transitions"; MODEL.md
+    "Observables").  Units: 1 / (gamma/(K_A A0)) per cell.
+
+    A T1 is *repeated*, and never counted in :meth:`rate`, when its set of four cells
+    (``frozenset``) equals that of an earlier T1 of the run, however long ago.
+
+    Early-time rule: before a full window has elapsed since ``t_start`` (t_0) the rate is
+    normalized by the elapsed time ``t - t_0`` instead of ``tau``; at ``t = t_0`` (no
+    elapsed time) the rate is 0.0.
+
+    Parameters
+    ----------
+    n_cells : int
+        Number of cells N_cells.
+    window : float
+        Observation window tau (time units, default 100 as in the paper's Fig. 1).
+    t_start : float
+        Start time t_0 of the run (no T1 may be earlier).
+
+    Example
+    -------
+    >>> c = T1RateCounter(n_cells=100, window=100.0)
+    >>> c.add([1.0, 2.0], [[0, 1, 2, 3], [3, 2, 1, 0]])   # the second one is a repeat
+    array([ True, False])
+    >>> c.rate(50.0) == 1 / (100 * 50.0)
+    True
+    """
+
+    def __init__(self, n_cells: int, window: float = T1_WINDOW, t_start: float = 0.0):
+        if isinstance(n_cells, bool) or not isinstance(n_cells, numbers.Integral) or n_cells < 1:
+            raise ParameterError(f"n_cells = {n_cells!r}; expected an integer >= 1")
+        self.n_cells = int(n_cells)
+        self.window = _check_positive("window", window)
+        if isinstance(t_start, bool) or not isinstance(t_start, numbers.Real) \
+                or not np.isfinite(t_start):
+            raise ParameterError(f"t_start = {t_start!r}; expected a finite time")
+        self.t_start = float(t_start)
+        self._seen: set[frozenset] = set()
+        self._times = np.empty(64)
+        self._n_unique = 0
+        self._n_total = 0
+        self._t_last = self.t_start
+
+    @classmethod
+    def from_log(cls, times, cells, n_cells: int, window: float = T1_WINDOW,
+                 t_start: float = 0.0) -> "T1RateCounter":
+        """Rebuild a counter from a stored T1 log (``times`` (n,), ``cells`` (n, 4), in time
+        order, repeats included), e.g. to resume a run.  Equal to having called :meth:`add`
+        with the same flips in any batches."""
+        counter = cls(n_cells, window, t_start)
+        counter.add(times, cells)
+        return counter
+
+    # ------------------------------------------------------------------ input
+    def add(self, times, cells) -> np.ndarray:
+        """Record a batch of T1s (in time order, not earlier than the previous batch).
+
+        Parameters
+        ----------
+        times : (n,) float array
+            Times of the flips.
+        cells : (n, 4) int array
+            The four cells of every flip (the two that stop and the two that start being
+            neighbours, in any order).
+
+        Returns
+        -------
+        (n,) bool array: True for a flip whose cell set is new (counted), False for a repeat.
+        """
+        times = np.asarray(times, dtype=np.float64).reshape(-1)
+        cells = np.asarray(cells)
+        if cells.size == 0 and times.size == 0:
+            return np.zeros(0, dtype=bool)
+        if cells.ndim != 2 or cells.shape[1] != 4:
+            raise ParameterError(f"cells.shape = {cells.shape}; expected (n, 4) (four cells a T1)")
+        if cells.shape[0] != times.shape[0]:
+            raise ParameterError(
+                f"times has {times.shape[0]} entries but cells has {cells.shape[0]} rows; "
+                "expected one time per T1"
+            )
+        if not np.issubdtype(cells.dtype, np.integer):
+            raise ParameterError(f"cells.dtype = {cells.dtype}; expected integer cell indices")
+        if cells.min() < 0 or cells.max() >= self.n_cells:
+            raise ParameterError(
+                f"cells holds indices {cells.min()}..{cells.max()}; valid cells are "
+                f"0..{self.n_cells - 1}"
+            )
+        if not np.all(np.isfinite(times)):
+            raise ParameterError("times holds non-finite values; expected finite T1 times")
+        if np.any(np.diff(times) < 0):
+            raise ParameterError("times are not in increasing order; add T1s in time order")
+        if times[0] < self._t_last:
+            where = "t_start" if self._n_total == 0 else "the last T1 added"
+            raise ParameterError(
+                f"T1 at time {times[0]!r} is earlier than {where} ({self._t_last!r}); "
+                "add T1s in time order, none before t_start"
+            )
+        new = np.zeros(times.shape[0], dtype=bool)
+        for i, row in enumerate(cells.tolist()):
+            key = frozenset(row)
+            if key not in self._seen:
+                self._seen.add(key)
+                new[i] = True
+        self._append(times[new])
+        self._n_total += times.shape[0]
+        self._t_last = float(times[-1])
+        return new
+
+    def _append(self, values: np.ndarray) -> None:
+        need = self._n_unique + values.shape[0]
+        if need > self._times.shape[0]:
+            grown = np.empty(max(need, 2 * self._times.shape[0]))
+            grown[:self._n_unique] = self._times[:self._n_unique]
+            self._times = grown
+        self._times[self._n_unique:need] = values
+        self._n_unique = need
+
+    # ------------------------------------------------------------------ output
+    @property
+    def n_total(self) -> int:
+        """Number of all T1s added, repeats included."""
+        return self._n_total
+
+    @property
+    def n_unique(self) -> int:
+        """Number of non-repeated T1s added."""
+        return self._n_unique
+
+    @property
+    def unique_times(self) -> np.ndarray:
+        """Times of the non-repeated T1s (a copy)."""
+        return self._times[:self._n_unique].copy()
+
+    def count(self, t_now: float) -> int:
+        """N_T1: non-repeated T1s with time in ``(t_now - window, t_now]``."""
+        t_now = self._check_time(t_now)
+        times = self._times[:self._n_unique]
+        lo = np.searchsorted(times, t_now - self.window, side="right")
+        hi = np.searchsorted(times, t_now, side="right")
+        return int(hi - lo)
+
+    def rate(self, t_now: float) -> float:
+        """k_T1 at ``t_now``: ``count(t_now) / (n_cells * min(window, t_now - t_start))``,
+        0.0 when ``t_now == t_start`` (units: per cell per unit time)."""
+        t_now = self._check_time(t_now)
+        span = min(self.window, t_now - self.t_start)
+        if span <= 0.0:
+            return 0.0
+        return self.count(t_now) / (self.n_cells * span)
+
+    def _check_time(self, t_now) -> float:
+        if isinstance(t_now, bool) or not isinstance(t_now, numbers.Real) or not np.isfinite(t_now):
+            raise ParameterError(f"t_now = {t_now!r}; expected a finite time")
+        if t_now < self.t_start:
+            raise ParameterError(f"t_now = {t_now!r} is before t_start = {self.t_start!r}")
+        return float(t_now)
+
+    def __repr__(self) -> str:
+        return (f"T1RateCounter(n_cells={self.n_cells}, window={self.window}, "
+                f"t_start={self.t_start}, n_total={self.n_total}, n_unique={self.n_unique})")
