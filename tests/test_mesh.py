@@ -19,7 +19,7 @@ def _valid_tissues():
 
 
 # --------------------------------------------------------------------------- invariants
-@pytest.mark.parametrize("kind", list(_valid_tissues()))
+@pytest.mark.parametrize("kind", ["hexagonal", "voronoi", "sheared", "single_cell", "free_sheet"])
 def test_valid_tissues_pass_and_satisfy_invariants(kind):
     t = _valid_tissues()[kind]
     t.validate()

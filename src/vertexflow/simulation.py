@@ -20,9 +20,10 @@ from .model import VertexModel
 from .observables import T1RateCounter, coordination, psi6
 from .stress import cell_stress_kernel
 
-#: Largest accepted ``dt K_A A0 / gamma``.  Explicit Euler on the area term of a unit
-#: cell is stable below about 0.5 (measured on hexagonal and Voronoi tissues at the
-#: default parameters); 0.1 leaves a safety factor while allowing 10x the default dt.
+#: Largest accepted ``dt K_A A0 / gamma``.  Explicit Euler inverts cells of a random
+#: Voronoi tissue within a step for dt K_A A0/gamma >= 0.4 (measured at the default
+#: parameters, beta = 0.3; a hexagonal tissue survives longer but with wrong dynamics);
+#: 0.1 leaves a safety factor of 4 while allowing 10 times the paper's dt.
 MAX_STABLE_DT = 0.1
 
 #: Flip-log capacity of one :func:`integrate.advance` call.
@@ -97,8 +98,8 @@ class Simulation:
         limit = MAX_STABLE_DT * self.gamma / (model.K_A * model.A0)
         if self.dt > limit:
             raise ParameterError(
-                f"dt = {dt!r} is too large: explicit Euler blows up for dt K_A A0/gamma above "
-                f"about 0.5; use dt <= {limit:g} (the paper uses 0.01)"
+                f"dt = {dt!r} is too large: explicit Euler inverts cells for dt K_A A0/gamma "
+                f"of about 0.4; use dt <= {limit:g} (the paper uses 0.01)"
             )
         self.t1_threshold = check_positive("t1_threshold", t1_threshold, allow_zero=True)
         self.t1_new_length = (1.5 * self.t1_threshold if t1_new_length is None

@@ -1,0 +1,171 @@
+"""The ``vertexflow`` command line: ``vertexflow run`` and ``vertexflow info``.
+
+Run ``vertexflow run --help`` for every option.  Parameters come from the defaults of
+:class:`vertexflow.config.RunConfig`, then a TOML file (``--config``), then the
+command line.  Errors print one line naming the problem and the fix and exit with 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from .config import INITS, RunConfig, load_toml
+from .errors import VertexflowError
+from .geometry import SHAPE_TENSORS
+from .runner import resume_run, start_run
+from .trajectory import open_trajectory
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors list the valid options."""
+
+    def error(self, message):
+        options = sorted({o for a in self._actions for o in a.option_strings if o.startswith("--")})
+        hint = f"\nvalid options: {' '.join(options)}" if "unrecognized" in message else ""
+        self.exit(2, f"{self.prog}: error: {message}{hint}\n")
+
+
+#: (option, RunConfig key, type, help) of every run parameter on the command line.
+RUN_OPTIONS = (
+    ("--init", "init", str, f"initial tissue: {', '.join(INITS)} (default hexagonal)"),
+    ("--cells", "cells", int, "number of cells (default 1000; 1 for --init single)"),
+    ("--beta", "beta", float, "active stress amplitude beta, sigma_act = -beta Q (default 0.3)"),
+    ("--p0", "p0", float, "preferred perimeter P0 in sqrt(A0) (default 1)"),
+    ("--ka", "ka", float, "area modulus K_A (default 1)"),
+    ("--kp", "kp", float, "perimeter modulus K_P in K_A A0 (default 0.02)"),
+    ("--a0", "a0", float, "preferred area A0 (default 1)"),
+    ("--gamma", "gamma", float, "vertex friction gamma (default 1)"),
+    ("--shape-tensor", "shape_tensor", str,
+     f"shape tensor of the active stress: {', '.join(SHAPE_TENSORS)} (default edge)"),
+    ("--dt", "dt", float, "time step in gamma/(K_A A0) (default 0.01)"),
+    ("--steps", "steps", int, "total number of steps (default 100000)"),
+    ("--record-every", "record_every", int, "record observables every N steps (default 100)"),
+    ("--frame-every", "frame_every", int, "store a frame every N steps (default 1000)"),
+    ("--t1-threshold", "t1_threshold", float, "T1 edge-length threshold Delta_T1 (default 0.01)"),
+    ("--t1-new-length", "t1_new_length", float, "length of a flipped edge (default 1.5 Delta_T1)"),
+    ("--t1-window", "t1_window", float, "window tau of the T1 rate k_T1 (default 100)"),
+    ("--z-threshold", "z_threshold", float, "vertex cluster distance for Z (default 0.01)"),
+    ("--noise", "noise", float, "initial Gaussian vertex noise (default 0.01)"),
+    ("--seed", "seed", int, "random seed (default: drawn and stored in the file)"),
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser; ``parser.subcommands`` maps each command to its own parser."""
+    parser = _Parser(prog="vertexflow",
+                     description="Simulate and analyse active vertex models of epithelial tissue.")
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"vertexflow {__version__}")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser, required=True)
+
+    run = sub.add_parser("run", help="simulate a tissue and write a trajectory (HDF5)",
+                         description="Simulate the active vertex model and write an HDF5 trajectory.")
+    run.add_argument("--out", default="run.h5", help="trajectory file to write (default run.h5)")
+    run.add_argument("--config", help="TOML file of run parameters (command-line values win)")
+    for option, key, kind, text in RUN_OPTIONS:
+        run.add_argument(option, dest=key, type=kind, default=None, help=text)
+    run.add_argument("--no-prepare", dest="prepare", action="store_false", default=None,
+                     help="skip the stress-free preparation of periodic tissues")
+    run.add_argument("--resume", action="store_true",
+                     help="continue the run stored in --out up to --steps total steps")
+    run.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    info = sub.add_parser("info", help="print a trajectory's parameters and last observables",
+                          description="Print the parameters and the last recorded observables.")
+    info.add_argument("path", help="trajectory file")
+    info.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.subcommands = {"run": run, "info": info}
+    return parser
+
+
+def _command_line_values(args) -> dict:
+    keys = [key for _, key, _, _ in RUN_OPTIONS] + ["prepare"]
+    return {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
+
+
+def cmd_run(args) -> int:
+    given = _command_line_values(args)
+    if args.resume:
+        if args.config:
+            given = {**load_toml(args.config), **given}
+        steps = given.pop("steps", None)
+        result = resume_run(args.out, steps=steps, progress=not args.quiet, overrides=given)
+    else:
+        values = load_toml(args.config) if args.config else {}
+        values.update(given)
+        config = RunConfig.from_dict(values)
+        result = start_run(config, args.out, progress=not args.quiet, overwrite=args.overwrite)
+    obs = result.observables
+    print(f"done: step {obs['step']} (time {obs['time']:g}), q = {obs['q']:.4f}, "
+          f"psi6 = {obs['psi6']:.4f}, Z = {obs['Z']:.3f}, k_T1 = {obs['k_T1']:.3g}")
+    print(f"results written to {result.path}  (inspect: vertexflow info {result.path})")
+    return 0
+
+
+def info_dict(path) -> dict:
+    """The content of ``vertexflow info --json``."""
+    with open_trajectory(path) as traj:
+        out = traj.last_observables()
+        out.update({"params": traj.params, "model": traj.model.to_dict(), "seed": traj.seed,
+                    "vertexflow_version": traj.version, "n_frames": traj.n_frames,
+                    "n_records": int(traj.observables["step"].shape[0]),
+                    "preparation": traj.preparation, "path": str(path)})
+    return out
+
+
+def _fmt(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, list):
+        return json.dumps(np.round(np.asarray(value, dtype=float), 6).tolist())
+    return str(value)
+
+
+def cmd_info(args) -> int:
+    data = info_dict(args.path)
+    if args.json:
+        print(json.dumps(data, indent=2))
+        return 0
+    print(f"{data['path']}  (vertexflow {data['vertexflow_version']}, seed {data['seed']}, "
+          f"{data['n_records']} records, {data['n_frames']} frames)")
+    print("\nparameters")
+    for key, value in data["params"].items():
+        print(f"  {key:<16}{_fmt(value)}")
+    print("\nlast observables")
+    for key in ("step", "time", "q", "psi6", "Z", "k_T1", "n_T1", "energy", "stress",
+                "mean_area", "mean_perimeter", "rms_speed"):
+        print(f"  {key:<16}{_fmt(data[key])}")
+    if data["preparation"]:
+        prep = data["preparation"]
+        print(f"\nstress-free preparation: {prep['rounds']} round(s), max |sigma| = "
+              f"{prep['max_abs_stress']:.2e}")
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # report unknown options against the subcommand, listing its valid ones
+        parser.subcommands[args.command].error(f"unrecognized arguments: {' '.join(extra)}")
+    try:
+        return {"run": cmd_run, "info": cmd_info}[args.command](args)
+    except VertexflowError as exc:
+        print(f"vertexflow: error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # e.g. `vertexflow info --json run.h5 | head`
+        sys.stderr.close()
+        return 0
+    except KeyboardInterrupt:
+        print("\nvertexflow: interrupted; the trajectory keeps every recorded step: continue it "
+              "with --resume", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,375 @@
+"""Trajectory files (HDF5 through h5py): schema, incremental writer, reader.
+
+Schema ``vertexflow-trajectory`` version 1 (all datasets chunked and resizable along
+their first axis; lengths in sqrt(A0), time in gamma/(K_A A0), stress in K_A A0)::
+
+    /                      attrs: format, schema_version, vertexflow_version, created,
+                                  seed, params (JSON: every run parameter),
+                                  model (JSON), preparation (JSON), periodic
+    /frames/step           (F,)        int64   step of each stored frame
+    /frames/time           (F,)        float64
+    /frames/box            (F, 3)      float64 Lx, Ly, Lees-Edwards strain
+    /frames/positions      (F, V, 2)   float64 vertex positions
+    /frames/halfedges      (F, H, 5)   int32   src, tgt, cell (-1: none), next, twin
+    /observables/<name>    (R,)        one series per observable (step, time, q, psi6,
+                                       Z, k_T1, n_T1, energy, mean_area,
+                                       mean_perimeter, rms_speed)
+    /observables/stress    (R, 2, 2)   tissue stress
+    /t1/step, /t1/time     (T,)        every flip: step and time
+    /t1/cells              (T, 4)      int64 C1, C2 (lose the edge), C3, C4 (gain it)
+    /t1/xy                 (T, 2)      edge midpoint
+    /checkpoint/step       (1,)        int64 step of the latest recorded state
+    /checkpoint/positions, /checkpoint/halfedges, /checkpoint/box
+                                       that state, overwritten at every record
+
+Observables and the checkpoint are written every ``record_every`` steps, frames every
+``frame_every`` steps, and the file is flushed after each record.  The file is written
+in HDF5's single-writer/multiple-reader mode, so a killed run leaves a readable file;
+:meth:`TrajectoryWriter.resume` continues from the checkpoint, dropping anything
+written after it.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import os
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from .box import Box
+from .errors import TrajectoryError
+from .mesh import Tissue
+from .model import VertexModel
+
+FORMAT = "vertexflow-trajectory"
+SCHEMA_VERSION = 1
+SCALAR_OBSERVABLES = ("step", "time", "q", "psi6", "Z", "k_T1", "n_T1", "energy",
+                      "mean_area", "mean_perimeter", "rms_speed")
+_INT_SERIES = {"step", "n_T1"}
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+def _halfedges(tissue: Tissue) -> np.ndarray:
+    return np.stack([tissue.he_src, tissue.he_tgt, tissue.he_cell, tissue.he_next,
+                     tissue.he_twin], axis=1).astype(np.int32)
+
+
+def _box_row(box: Box) -> np.ndarray:
+    return np.array([box.Lx, box.Ly, box.strain])
+
+
+def tissue_from_arrays(positions, halfedges, box_row, periodic: bool) -> Tissue:
+    """Rebuild a :class:`Tissue` from stored arrays (``prev`` and ``cell_he`` are derived)."""
+    he = np.asarray(halfedges, dtype=np.int64)
+    src, tgt, cell, nxt, twin = (np.ascontiguousarray(he[:, k]) for k in range(5))
+    prev = np.empty_like(nxt)
+    prev[nxt] = np.arange(nxt.shape[0])
+    n_cells = int(cell.max()) + 1
+    inner = np.flatnonzero(cell >= 0)
+    cell_he = np.empty(n_cells, dtype=np.int64)
+    cell_he[cell[inner][::-1]] = inner[::-1]  # the first half-edge of every cell
+    box = Box.periodic_box(*box_row) if periodic else Box.free()
+    return Tissue(np.array(positions, dtype=np.float64), src, tgt, cell, nxt, prev, twin,
+                  cell_he, box)
+
+
+def _open(path, mode: str) -> h5py.File:
+    path = Path(path)
+    if mode != "w" and not path.exists():
+        raise TrajectoryError(f"no trajectory file at {str(path)!r}; check the path")
+    try:
+        if mode == "r":
+            f = h5py.File(path, "r", libver="latest", swmr=True)
+        else:
+            f = h5py.File(path, mode, libver="latest")
+    except OSError as exc:
+        raise TrajectoryError(
+            f"{str(path)!r} cannot be opened as HDF5 ({exc}); the file is corrupt or not a "
+            "vertexflow trajectory: rerun the simulation to a new file"
+        ) from None
+    if mode != "w":
+        if f.attrs.get("format") != FORMAT:
+            f.close()
+            raise TrajectoryError(
+                f"{str(path)!r} is an HDF5 file but not a vertexflow trajectory "
+                f"(no format = {FORMAT!r} attribute)"
+            )
+        version = int(f.attrs.get("schema_version", -1))
+        if version != SCHEMA_VERSION:
+            f.close()
+            raise TrajectoryError(
+                f"{str(path)!r} has schema version {version}; this vertexflow reads version "
+                f"{SCHEMA_VERSION}: use the vertexflow version that wrote it"
+            )
+        for group in ("frames", "observables", "t1", "checkpoint"):
+            if group not in f:
+                f.close()
+                raise TrajectoryError(f"{str(path)!r} lacks the group /{group}: the file is corrupt")
+    return f
+
+
+def _series(group, name, shape, dtype):
+    return group.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape), dtype=dtype,
+                                chunks=(max(1, 4096 // max(1, int(np.prod(shape, dtype=int)))), *shape))
+
+
+def _append(dataset, rows) -> None:
+    rows = np.asarray(rows)
+    n = dataset.shape[0]
+    dataset.resize(n + rows.shape[0], axis=0)
+    dataset[n:] = rows
+
+
+class TrajectoryWriter:
+    """Writes a run incrementally; pass it to :meth:`Simulation.run` as ``writer``.
+
+    Create with :meth:`create` (new file) or :meth:`resume` (continue a file).
+    """
+
+    def __init__(self, file: h5py.File, frame_every: int):
+        self._f = file
+        self.frame_every = int(frame_every)
+        self.path = file.filename
+
+    # ------------------------------------------------------------------ opening
+    @classmethod
+    def create(cls, path, tissue: Tissue, model: VertexModel, params: dict, seed: int,
+               frame_every: int, preparation: dict | None = None,
+               overwrite: bool = False) -> "TrajectoryWriter":
+        """A new trajectory file; refuses to replace an existing one unless ``overwrite``."""
+        path = Path(path)
+        if path.exists() and not overwrite:
+            raise TrajectoryError(
+                f"{str(path)!r} already exists; choose another --out, delete it, or continue it "
+                "with --resume"
+            )
+        if path.parent and not path.parent.exists():
+            raise TrajectoryError(f"the folder {str(path.parent)!r} does not exist; create it first")
+        f = _open(path, "w")
+        f.attrs.update({
+            "format": FORMAT, "schema_version": SCHEMA_VERSION, "vertexflow_version": _version(),
+            "created": datetime.datetime.now(datetime.timezone.utc).isoformat(),
+            "seed": int(seed), "params": json.dumps(params), "model": json.dumps(model.to_dict()),
+            "preparation": json.dumps(preparation or {}), "periodic": bool(tissue.box.periodic),
+        })
+        V, H = tissue.n_verts, tissue.n_half_edges
+        frames = f.create_group("frames")
+        frames.create_dataset("step", shape=(0,), maxshape=(None,), dtype="i8", chunks=(256,))
+        frames.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=(256,))
+        frames.create_dataset("box", shape=(0, 3), maxshape=(None, 3), dtype="f8", chunks=(256, 3))
+        frames.create_dataset("positions", shape=(0, V, 2), maxshape=(None, V, 2), dtype="f8",
+                              chunks=(1, V, 2))
+        frames.create_dataset("halfedges", shape=(0, H, 5), maxshape=(None, H, 5), dtype="i4",
+                              chunks=(1, H, 5))
+        obs = f.create_group("observables")
+        for name in SCALAR_OBSERVABLES:
+            _series(obs, name, (), "i8" if name in _INT_SERIES else "f8")
+        _series(obs, "stress", (2, 2), "f8")
+        t1 = f.create_group("t1")
+        _series(t1, "step", (), "i8")
+        _series(t1, "time", (), "f8")
+        _series(t1, "cells", (4,), "i8")
+        _series(t1, "xy", (2,), "f8")
+        cp = f.create_group("checkpoint")
+        cp.create_dataset("step", data=np.array([-1], dtype=np.int64))
+        cp.create_dataset("positions", data=tissue.positions)
+        cp.create_dataset("halfedges", data=_halfedges(tissue))
+        cp.create_dataset("box", data=_box_row(tissue.box))
+        f.swmr_mode = True
+        return cls(f, frame_every)
+
+    @classmethod
+    def resume(cls, path, steps: int | None = None):
+        """Reopen ``path`` for appending, to run up to ``steps`` total steps (stored in the
+        parameters; default: the stored value).
+
+        Returns ``(writer, tissue, step, params, seed, t1_log)``: the checkpointed state,
+        its step, the stored run parameters and seed, and the T1 log up to it.  Rows
+        written after the checkpoint (a run killed mid-record) are dropped.
+        """
+        f = _open(path, "r+")
+        try:
+            step = int(f["checkpoint/step"][0])
+            if step < 0:
+                raise TrajectoryError(
+                    f"{str(path)!r} holds no recorded state yet (killed before the first "
+                    "record); start a new run"
+                )
+            params = json.loads(f.attrs["params"])
+            if steps is not None:
+                if steps < step:
+                    raise TrajectoryError(
+                        f"{str(path)!r} is already at step {step}; ask for --steps >= {step} "
+                        "to continue it"
+                    )
+                params["steps"] = int(steps)
+                f.attrs["params"] = json.dumps(params)
+            seed = int(f.attrs["seed"])
+            cp = f["checkpoint"]
+            tissue = tissue_from_arrays(cp["positions"][...], cp["halfedges"][...],
+                                        cp["box"][...], bool(f.attrs["periodic"]))
+            _truncate(f["observables"], f["observables/step"][...] <= step)
+            _truncate(f["frames"], f["frames/step"][...] <= step)
+            _truncate(f["t1"], f["t1/step"][...] < step)
+            t1_log = {"time": f["t1/time"][...], "cells": f["t1/cells"][...]}
+        except (KeyError, ValueError) as exc:
+            f.close()
+            raise TrajectoryError(f"{str(path)!r} is corrupt ({exc}); start a new run") from None
+        except TrajectoryError:
+            f.close()
+            raise
+        f.swmr_mode = True
+        return cls(f, int(params["frame_every"])), tissue, step, params, seed, t1_log
+
+    # ------------------------------------------------------------------ writing
+    def has_step(self, step: int) -> bool:
+        """Whether observables of ``step`` are already stored."""
+        steps = self._f["observables/step"]
+        return steps.shape[0] > 0 and int(steps[-1]) >= step
+
+    def record_t1(self, sim, flips) -> None:
+        """Append a batch of flips (see :class:`vertexflow.simulation.T1Records`)."""
+        if len(flips) == 0:
+            return
+        g = self._f["t1"]
+        _append(g["step"], flips.step)
+        _append(g["time"], flips.time)
+        _append(g["cells"], flips.cells)
+        _append(g["xy"], flips.xy)
+
+    def record(self, sim, obs: dict, flips) -> None:
+        """Append the flips, the observables, a frame (every ``frame_every`` steps) and the
+        checkpoint of ``sim``'s current state; flush."""
+        self.record_t1(sim, flips)
+        g = self._f["observables"]
+        for name in SCALAR_OBSERVABLES:
+            _append(g[name], [obs[name]])
+        _append(g["stress"], [obs["stress"]])
+        tissue = sim.tissue
+        if sim.step % self.frame_every == 0:
+            fr = self._f["frames"]
+            _append(fr["step"], [sim.step])
+            _append(fr["time"], [sim.time])
+            _append(fr["box"], [_box_row(tissue.box)])
+            _append(fr["positions"], [tissue.positions])
+            _append(fr["halfedges"], [_halfedges(tissue)])
+        cp = self._f["checkpoint"]
+        cp["positions"][...] = tissue.positions
+        cp["halfedges"][...] = _halfedges(tissue)
+        cp["box"][...] = _box_row(tissue.box)
+        cp["step"][0] = sim.step
+        self._f.flush()
+
+    def close(self) -> None:
+        if self._f.id.valid:
+            self._f.flush()
+            self._f.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _truncate(group, keep: np.ndarray) -> None:
+    n = int(np.count_nonzero(keep))
+    if not np.all(keep[:n]):
+        raise ValueError(f"/{group.name} is not in step order")
+    for ds in group.values():
+        if isinstance(ds, h5py.Dataset) and ds.shape[0] > n:
+            ds.resize(n, axis=0)
+
+
+class Trajectory:
+    """Read access to a trajectory file (use as a context manager or call :meth:`close`).
+
+    Example
+    -------
+    >>> with vf.open_trajectory("run.h5") as traj:          # doctest: +SKIP
+    ...     q = traj.observables["q"]; tissue = traj.frame(-1)
+    """
+
+    def __init__(self, path):
+        self.path = str(path)
+        self._f = _open(path, "r")
+        try:
+            self.params = json.loads(self._f.attrs["params"])
+            self.model = VertexModel(**json.loads(self._f.attrs["model"]))
+            self.preparation = json.loads(self._f.attrs["preparation"])
+        except (KeyError, ValueError, TypeError) as exc:
+            self._f.close()
+            raise TrajectoryError(f"{self.path!r} has corrupt metadata ({exc})") from None
+        self.seed = int(self._f.attrs["seed"])
+        self.version = str(self._f.attrs["vertexflow_version"])
+        self.periodic = bool(self._f.attrs["periodic"])
+
+    @property
+    def n_frames(self) -> int:
+        return int(self._f["frames/step"].shape[0])
+
+    @property
+    def frame_steps(self) -> np.ndarray:
+        return self._f["frames/step"][...]
+
+    @property
+    def frame_times(self) -> np.ndarray:
+        return self._f["frames/time"][...]
+
+    def frame(self, index: int = -1) -> Tissue:
+        """The stored frame ``index`` (negative counts from the end) as a :class:`Tissue`."""
+        n = self.n_frames
+        if n == 0:
+            raise TrajectoryError(f"{self.path!r} holds no frames yet")
+        if not -n <= index < n:
+            raise IndexError(f"frame {index} out of range: the file has {n} frames")
+        fr = self._f["frames"]
+        return tissue_from_arrays(fr["positions"][index], fr["halfedges"][index],
+                                  fr["box"][index], self.periodic)
+
+    @property
+    def observables(self) -> dict:
+        """Every observable as a numpy array (``stress`` is (R, 2, 2))."""
+        g = self._f["observables"]
+        return {name: g[name][...] for name in (*SCALAR_OBSERVABLES, "stress")}
+
+    def last_observables(self) -> dict:
+        """The last recorded observables as plain Python values."""
+        g = self._f["observables"]
+        if g["step"].shape[0] == 0:
+            raise TrajectoryError(f"{self.path!r} holds no recorded observables yet")
+        out = {}
+        for name in SCALAR_OBSERVABLES:
+            value = g[name][-1]
+            out[name] = int(value) if name in _INT_SERIES else float(value)
+        out["stress"] = g["stress"][-1].tolist()
+        return out
+
+    @property
+    def t1_log(self) -> dict:
+        """Every T1 flip: ``step``, ``time``, ``cells`` (T, 4), ``xy`` (T, 2)."""
+        g = self._f["t1"]
+        return {name: g[name][...] for name in ("step", "time", "cells", "xy")}
+
+    def close(self) -> None:
+        if self._f.id.valid:
+            self._f.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def open_trajectory(path) -> Trajectory:
+    """Open a trajectory file for reading; a clear :class:`TrajectoryError` if it is not one."""
+    return Trajectory(os.fspath(path))
