@@ -50,12 +50,18 @@ def wrap(x, y, box):
         return x, y
     ny = np.floor(y * box[5])
     y = y - ny * box[1]
+    if y >= box[1]:  # y * (1/Ly) may round across an integer
+        y -= box[1]
+        ny += 1.0
+    elif y < 0.0:
+        y += box[1]
+        ny -= 1.0
     x = x - ny * box[2] * box[1]
     x = x - np.floor(x * box[4]) * box[0]
-    if x >= box[0]:  # x * (1/Lx) may round up for x just below Lx
+    if x >= box[0]:
         x -= box[0]
-    if y >= box[1]:
-        y -= box[1]
+    elif x < 0.0:
+        x += box[0]
     return x, y
 
 

@@ -44,41 +44,41 @@ def _check_noise(noise) -> float:
     return float(noise)
 
 
-def hexagonal_shape(n_cells: int) -> tuple[int, int]:
-    """The (nx, ny) honeycomb of ``n_cells`` cells whose periodic box is nearest to square.
+#: Largest accepted box aspect ratio (either way) of a periodic honeycomb.
+MAX_ASPECT = 4.0
 
-    ``ny`` (the number of rows) must be even for the honeycomb to be periodic.
-    """
-    n_cells = _check_count("n_cells", n_cells)
+
+def _best_honeycomb(n_cells: int):
+    """(nx, ny) with nx * ny = n_cells, ny even, box aspect nearest 1; None if none within
+    ``MAX_ASPECT``."""
     best = None
     for ny in range(2, n_cells + 1, 2):
         if n_cells % ny:
             continue
         nx = n_cells // ny
-        if nx < 2 and n_cells > 2:
-            continue
-        aspect = (nx * np.sqrt(3.0)) / (ny * 1.5)
-        score = abs(np.log(aspect))
-        if best is None or score < best[0]:
+        score = abs(np.log((nx * np.sqrt(3.0)) / (ny * 1.5)))
+        if score <= np.log(MAX_ASPECT) and (best is None or score < best[0]):
             best = (score, nx, ny)
-    if best is None or best[0] > np.log(4.0):
-        near = [n for n in range(max(2, n_cells - 20), n_cells + 21)
-                if n != n_cells and _has_good_shape(n)]
+    return None if best is None else best[1:]
+
+
+def hexagonal_shape(n_cells: int) -> tuple[int, int]:
+    """The (nx, ny) honeycomb of ``n_cells`` cells whose periodic box is nearest to square.
+
+    ``ny`` (the number of rows) must be even for the honeycomb to be periodic, so not
+    every count can be tiled; the error then suggests nearby counts that can.
+    """
+    n_cells = _check_count("n_cells", n_cells)
+    best = _best_honeycomb(n_cells)
+    if best is None:
+        near = [n for n in range(max(2, n_cells - 20), n_cells + 21) if _best_honeycomb(n)]
         hint = ", ".join(map(str, near[:6]))
         raise ParameterError(
             f"n_cells = {n_cells} cannot be tiled by a periodic honeycomb in a near-square box "
-            f"(it needs nx * ny with ny even and an aspect ratio within 4); try one of {hint}, "
-            "give shape=(nx, ny), or use the voronoi builder"
+            f"(it needs nx * ny with ny even and an aspect ratio within {MAX_ASPECT:g}); try one "
+            f"of {hint}, give shape=(nx, ny), or use the voronoi builder"
         )
-    return best[1], best[2]
-
-
-def _has_good_shape(n: int) -> bool:
-    try:
-        hexagonal_shape(n)
-    except ParameterError:
-        return False
-    return True
+    return best
 
 
 def hexagonal(n_cells: int | None = 1000, shape: tuple[int, int] | None = None,
