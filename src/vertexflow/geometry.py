@@ -46,12 +46,15 @@ def shape_tensor_code(name: str) -> int:
 
 @njit(cache=True, error_model="numpy")
 def edge_vectors_kernel(positions, he_src, he_tgt, he_twin, edges, box,
-                        edge_vec, edge_len, edge_inv):
+                        edge_vec, edge_len, edge_inv, short):
     """Minimum-image vector ``r[tgt] - r[src]``, length and inverse length of every edge.
 
     ``edges`` lists one half-edge of each edge (``h < twin[h]``); its twin gets the
-    opposite vector.  One pass over edges, so each square root is taken once.
+    opposite vector.  One pass over edges, so each square root is taken once.  Returns
+    the number of edges shorter than ``short`` (the T1 threshold; 0 counts none), so
+    that the time step skips the T1 sweep when there is nothing to flip.
     """
+    n_short = 0
     for k in range(edges.shape[0]):
         h = uint64(edges[k])
         t = uint64(he_twin[h])
@@ -68,6 +71,9 @@ def edge_vectors_kernel(positions, he_src, he_tgt, he_twin, edges, box,
         edge_len[t] = length
         edge_inv[h] = inv
         edge_inv[t] = inv
+        if length < short:
+            n_short += 1
+    return n_short
 
 
 @njit(cache=True, error_model="numpy")
@@ -194,11 +200,16 @@ def cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code, with
 @njit(cache=True, error_model="numpy")
 def geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges, box, shape_code,
                     with_centre, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
-                    centre):
-    """:func:`edge_vectors_kernel` then :func:`cell_shape_kernel`; returns the bad cell or -1."""
-    edge_vectors_kernel(positions, he_src, he_tgt, he_twin, edges, box, edge_vec, edge_len, edge_inv)
-    return cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
+                    centre, short):
+    """:func:`edge_vectors_kernel` then :func:`cell_shape_kernel`.
+
+    Returns ``(bad, n_short)``: the first bad cell or -1, and the number of edges shorter
+    than ``short``."""
+    n_short = edge_vectors_kernel(positions, he_src, he_tgt, he_twin, edges, box, edge_vec,
+                                  edge_len, edge_inv, short)
+    bad = cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
                              edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre)
+    return bad, n_short
 
 
 @dataclass
@@ -231,8 +242,8 @@ def fill_geometry(tissue, geom: Geometry, shape_code: int) -> int:
         tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_next, tissue.he_twin,
         tissue.cell_he, tissue.edges, tissue.box.params, shape_code, True, geom.edge_vec,
         geom.edge_len, geom.edge_inv, geom.area, geom.perimeter, geom.q_edge, geom.q_active,
-        geom.centre,
-    )
+        geom.centre, 0.0,
+    )[0]
 
 
 def compute_geometry(tissue, shape_tensor: str = "edge") -> Geometry:

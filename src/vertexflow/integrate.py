@@ -4,8 +4,8 @@ One step from step s to s + 1 (main text Eq. 2, ``gamma dr_i/dt = F_i``):
 
 1. geometry at r(s): edge vectors, areas, perimeters, shape tensors;
    a cell with non-positive or non-finite area stops the run (status ``BAD_CELL``);
-2. T1 sweep: every eligible edge shorter than Delta_T1 is flipped and logged with step s
-   (then the geometry is recomputed);
+2. T1 sweep, if any edge is shorter than Delta_T1: every eligible such edge is flipped
+   and logged with step s (then the geometry is recomputed);
 3. forces ``F_i = -dE/dr_i + beta sum_J Q_J . dA_J/dr_i``;
 4. ``r(s + 1) = r(s) + (dt / gamma) F``.
 
@@ -41,12 +41,12 @@ def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_
     capacity = log_edge.shape[0]
     n_verts = positions.shape[0]
     for k in range(n_steps):
-        bad = geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges, box,
-                              shape_code, False, edge_vec, edge_len, edge_inv, area, perimeter,
-                              q_edge, q_active, centre)
+        bad, n_short = geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges,
+                                       box, shape_code, False, edge_vec, edge_len, edge_inv, area,
+                                       perimeter, q_edge, q_active, centre, t1_threshold)
         if bad >= 0:
             return k, BAD_CELL, bad, n_logged
-        if t1_threshold > 0.0:
+        if n_short > 0:
             n_before = n_logged
             n_logged = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
                                 cell_he, edges, box, edge_len, t1_threshold, t1_new_length,
@@ -54,9 +54,10 @@ def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_
             if n_logged > n_before:
                 for j in range(n_before, n_logged):
                     log_step[j] = first_step + k
-                bad = geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges,
-                                      box, shape_code, False, edge_vec, edge_len, edge_inv, area,
-                                      perimeter, q_edge, q_active, centre)
+                bad, n_short = geometry_kernel(positions, he_src, he_tgt, he_next, he_twin,
+                                               cell_he, edges, box, shape_code, False, edge_vec,
+                                               edge_len, edge_inv, area, perimeter, q_edge,
+                                               q_active, centre, 0.0)
                 if bad >= 0:
                     return k, BAD_CELL, bad, n_logged
         model_cell_coefficients(area, perimeter, q_active, params, area_stress, tension)

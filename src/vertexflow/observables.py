@@ -58,7 +58,7 @@ def edge_midpoint_offsets_kernel(positions, he_src, he_tgt, he_next, cell_he, bo
     midpoint of h from the vertex mean of its cell.
 
     The cell polygon is unwrapped from its first vertex by summing the minimum images of
-    its edge vectors (exactly as :func:`~vertexflow.geometry.cell_geometry_kernel` does), so
+    its edge vectors (exactly as :func:`~vertexflow.geometry.cell_shape_kernel` does), so
     the offsets are exact for cells crossing a periodic (or Lees-Edwards) boundary.  Rows of
     boundary half-edges (no cell) are left untouched.
     """
@@ -113,27 +113,32 @@ def hexatic_kernel(positions, he_src, he_tgt, he_cell, he_next, he_twin, cell_he
     n_cells = cell_he.shape[0]
     mid = np.zeros((he_src.shape[0], 2))
     edge_midpoint_offsets_kernel(positions, he_src, he_tgt, he_next, cell_he, box, mid)
+    re = np.zeros(n_cells)
+    im = np.zeros(n_cells)
+    n_bonds[:] = 0
+    for h in range(he_src.shape[0]):
+        t = he_twin[h]
+        cj = he_cell[h]
+        ck = he_cell[t]
+        if h > t or cj < 0 or ck < 0:
+            continue
+        # the bond j -> k and its reverse k -> j have the same exp(6 i theta)
+        dx = mid[h, 0] - mid[t, 0]
+        dy = mid[h, 1] - mid[t, 1]
+        # exp(6 i theta) = (z / |z|)^6 with z = dx + i dy: no trigonometry
+        inv = 1.0 / np.sqrt(dx * dx + dy * dy)
+        u = complex(dx * inv, dy * inv)
+        u3 = u * u * u
+        u6 = u3 * u3
+        re[cj] += u6.real
+        im[cj] += u6.imag
+        re[ck] += u6.real
+        im[ck] += u6.imag
+        n_bonds[cj] += 1
+        n_bonds[ck] += 1
     for c in range(n_cells):
-        h0 = cell_he[c]
-        re = 0.0
-        im = 0.0
-        n = 0
-        h = h0
-        while True:
-            t = he_twin[h]
-            if he_cell[t] >= 0:
-                dx = mid[h, 0] - mid[t, 0]
-                dy = mid[h, 1] - mid[t, 1]
-                theta = np.arctan2(dy, dx)
-                re += np.cos(6.0 * theta)
-                im += np.sin(6.0 * theta)
-                n += 1
-            h = he_next[h]
-            if h == h0:
-                break
-        n_bonds[c] = n
-        if n > 0:
-            psi[c] = complex(re / n, im / n)
+        if n_bonds[c] > 0:
+            psi[c] = complex(re[c] / n_bonds[c], im[c] / n_bonds[c])
         else:
             psi[c] = 0.0 + 0.0j
 
@@ -151,8 +156,9 @@ def _find(parent, i):
 def vertex_cluster_kernel(positions, he_src, he_next, cell_he, box, threshold, labels):
     """Cluster vertices closer than ``threshold``; fill ``labels`` (V,); return the count.
 
-    Candidate pairs are all pairs of vertices of a common cell, at their minimum-image
-    distance; a pair closer than ``threshold`` (strictly) is joined by union-find, and the
+    Candidate pairs are all pairs of vertices of a common cell, at their distance within
+    the cell polygon unwrapped from its first vertex (the minimum image for any cell
+    smaller than half the box); a pair closer than ``threshold`` (strictly) is joined by union-find, and the
     clusters are the connected components.  Labels run 0..n_clusters-1 in order of each
     cluster's lowest vertex index.
     """
@@ -160,25 +166,35 @@ def vertex_cluster_kernel(positions, he_src, he_next, cell_he, box, threshold, l
     parent = np.arange(n_verts)
     thr2 = threshold * threshold
     verts = np.empty(he_src.shape[0], dtype=np.int64)
+    ox = np.empty(he_src.shape[0])
+    oy = np.empty(he_src.shape[0])
     for c in range(cell_he.shape[0]):
         h0 = cell_he[c]
         k = 0
+        x = 0.0
+        y = 0.0
         h = h0
-        while True:
+        while True:  # unwrap the cell once: pair displacements are then plain differences
             verts[k] = he_src[h]
+            ox[k] = x
+            oy[k] = y
+            a = he_src[h]
+            b = he_src[he_next[h]]
+            dx, dy = min_image(positions[b, 0] - positions[a, 0],
+                               positions[b, 1] - positions[a, 1], box)
+            x += dx
+            y += dy
             k += 1
             h = he_next[h]
             if h == h0:
                 break
         for a in range(k):
-            va = verts[a]
             for b in range(a + 1, k):
-                vb = verts[b]
-                dx, dy = min_image(positions[vb, 0] - positions[va, 0],
-                                   positions[vb, 1] - positions[va, 1], box)
+                dx = ox[b] - ox[a]
+                dy = oy[b] - oy[a]
                 if dx * dx + dy * dy < thr2:
-                    ra = _find(parent, va)
-                    rb = _find(parent, vb)
+                    ra = _find(parent, verts[a])
+                    rb = _find(parent, verts[b])
                     if ra < rb:
                         parent[rb] = ra
                     elif rb < ra:
