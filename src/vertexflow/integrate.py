@@ -5,7 +5,7 @@ One step from step s to s + 1 (main text Eq. 2, ``gamma dr_i/dt = F_i``):
 1. geometry at r(s): edge vectors, areas, perimeters, shape tensors;
    a cell with non-positive or non-finite area stops the run (status ``BAD_CELL``);
 2. T1 sweep, if any edge is shorter than Delta_T1: every eligible such edge is flipped
-   and logged with step s (then the geometry is recomputed);
+   and logged with step s (then the geometry around the flipped edges is recomputed);
 3. forces ``F_i = -dE/dr_i + beta sum_J Q_J . dA_J/dr_i``;
 4. ``r(s + 1) = r(s) + (dt / gamma) F``.
 
@@ -18,7 +18,7 @@ from __future__ import annotations
 from numba import njit
 
 from .forces import distribute_forces, model_cell_coefficients
-from .geometry import geometry_kernel
+from .geometry import geometry_kernel, refresh_around
 from .topology import t1_sweep
 
 #: Status codes returned by :func:`advance`.
@@ -54,10 +54,10 @@ def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_
             if n_logged > n_before:
                 for j in range(n_before, n_logged):
                     log_step[j] = first_step + k
-                bad, n_short = geometry_kernel(positions, he_src, he_tgt, he_next, he_twin,
-                                               cell_he, edges, box, shape_code, False, edge_vec,
-                                               edge_len, edge_inv, area, perimeter, q_edge,
-                                               q_active, centre, 0.0)
+                bad = refresh_around(positions, he_src, he_tgt, he_next, he_prev, he_twin,
+                                     he_cell, cell_he, box, shape_code, False,
+                                     log_edge[n_before:n_logged], edge_vec, edge_len, edge_inv,
+                                     area, perimeter, q_edge, q_active, centre)
                 if bad >= 0:
                     return k, BAD_CELL, bad, n_logged
         model_cell_coefficients(area, perimeter, q_active, params, area_stress, tension)
