@@ -36,7 +36,9 @@ class Tissue:
     he_src, he_tgt, he_cell, he_next, he_prev, he_twin : (n_half_edges,) int64
         Half-edge arrays (see the module docstring).
     cell_he : (n_cells,) int64
-        One half-edge of every cell, the start of its boundary walk.
+        The smallest half-edge of every cell, the start of its boundary walk (kept
+        canonical by T1 flips, so that a tissue rebuilt from stored arrays is walked in
+        exactly the same order).
     box : Box
         Periodic (possibly sheared) box or a free boundary.
     """

@@ -519,7 +519,7 @@ class T1RateCounter:
     "Observables").  Units: 1 / (gamma/(K_A A0)) per cell.
 
     A T1 is *repeated*, and never counted in :meth:`rate`, when its set of four cells
-    (``frozenset``) equals that of an earlier T1 of the run, however long ago.
+    equals that of an earlier T1 of the run, however long ago.
 
     Early-time rule: before a full window has elapsed since ``t_start`` (t_0) the rate is
     normalized by the elapsed time ``t - t_0`` instead of ``tau``; at ``t = t_0`` (no
@@ -552,7 +552,7 @@ class T1RateCounter:
                 or not np.isfinite(t_start):
             raise ParameterError(f"t_start = {t_start!r}; expected a finite time")
         self.t_start = float(t_start)
-        self._seen: set[frozenset] = set()
+        self._seen: set = set()
         self._times = np.empty(64)
         self._n_unique = 0
         self._n_total = 0
@@ -613,15 +613,25 @@ class T1RateCounter:
                 "add T1s in time order, none before t_start"
             )
         new = np.zeros(times.shape[0], dtype=bool)
-        for i, row in enumerate(cells.tolist()):
-            key = frozenset(row)
-            if key not in self._seen:
-                self._seen.add(key)
+        seen = self._seen
+        for i, key in enumerate(self._keys(cells)):
+            if key not in seen:
+                seen.add(key)
                 new[i] = True
         self._append(times[new])
         self._n_total += times.shape[0]
         self._t_last = float(times[-1])
         return new
+
+    def _keys(self, cells: np.ndarray) -> list:
+        """One hashable key per set of four cells: the sorted cells packed into one
+        integer (base n_cells) while that fits in int64, else the sorted tuple."""
+        ordered = np.sort(cells.astype(np.int64), axis=1)
+        n = self.n_cells
+        if n ** 4 < 2 ** 63:
+            return (((ordered[:, 0] * n + ordered[:, 1]) * n + ordered[:, 2]) * n
+                    + ordered[:, 3]).tolist()
+        return list(map(tuple, ordered.tolist()))
 
     def _append(self, values: np.ndarray) -> None:
         need = self._n_unique + values.shape[0]

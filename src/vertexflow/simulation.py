@@ -47,6 +47,21 @@ class T1Records:
     def __len__(self) -> int:
         return int(self.step.shape[0])
 
+    @classmethod
+    def empty(cls) -> "T1Records":
+        return cls(np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 4), np.int64), np.zeros((0, 2)))
+
+    @classmethod
+    def join(cls, batches) -> "T1Records":
+        """One batch from several, in order."""
+        batches = [b for b in batches if len(b)]
+        if not batches:
+            return cls.empty()
+        if len(batches) == 1:
+            return batches[0]
+        return cls(*(np.concatenate([getattr(b, f) for b in batches])
+                     for f in ("step", "time", "cells", "xy")))
+
 
 def check_positive(name: str, value, allow_zero: bool = False) -> float:
     """Refuse a non-number or a value out of range with a message naming it."""
@@ -143,7 +158,9 @@ class Simulation:
         :class:`SimulationError` on an inverted or NaN cell; (2) T1 sweep, flips logged
         with step s and time s dt; (3) forces; (4) explicit Euler; step += 1.  After a
         step, if ``step % record_every == 0``, the observables are measured
-        (:meth:`measure`) and passed with the T1s so far to ``writer.record(sim, obs, t1)``.
+        (:meth:`measure`) and passed with the T1 flips since the previous record to
+        ``writer.record(sim, obs, flips)``; on a blow-up the pending flips go to
+        ``writer.record_t1(sim, flips)`` before :class:`SimulationError` is raised.
         Before the first step, a state whose step is a multiple of ``record_every`` and
         that ``writer`` has not stored (``writer.has_step(step)``) is recorded too.
         """
@@ -155,7 +172,8 @@ class Simulation:
         target = self.step + int(n_steps)
         last = None
         if self.step % self.record_every == 0 and (writer is None or not writer.has_step(self.step)):
-            last = self._record(writer, self._no_flips())
+            last = self._record(writer, T1Records.empty())
+        pending = []  # flips since the last record, written with the next one
         bar = tqdm(total=int(n_steps), disable=not progress, unit="step", mininterval=0.5,
                    dynamic_ncols=True, desc="simulating")
         try:
@@ -174,27 +192,24 @@ class Simulation:
                 failed_at = self.step + done
                 self.step += done
                 wrap_positions(t.positions, box)
-                flips = self._drain(n_logged)
+                pending.append(self._drain(n_logged))
                 bar.update(done)
                 if status == integrate.BAD_CELL:
-                    if writer is not None and len(flips):
-                        writer.record_t1(self, flips)
+                    if writer is not None:
+                        writer.record_t1(self, T1Records.join(pending))
                     raise self._blow_up(failed_at, cell)
                 if self.step % self.record_every == 0:
-                    last = self._record(writer, flips)
-                elif len(flips) and writer is not None:
-                    writer.record_t1(self, flips)
+                    last = self._record(writer, T1Records.join(pending))
+                    pending = []
+            if writer is not None and pending:  # a run ending between records
+                writer.record_t1(self, T1Records.join(pending))
         finally:
             bar.close()
         return last if last is not None else self.measure()
 
-    def _no_flips(self) -> T1Records:
-        return T1Records(np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 4), np.int64),
-                         np.zeros((0, 2)))
-
     def _drain(self, n: int) -> T1Records:
         if n == 0:
-            return self._no_flips()
+            return T1Records.empty()
         steps = self._log_step[:n].copy()
         flips = T1Records(steps, steps * self.dt, self._log_cells[:n].copy(), self._log_xy[:n].copy())
         self.t1.add(flips.time, flips.cells)

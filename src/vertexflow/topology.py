@@ -60,6 +60,18 @@ def _n_sides(he_next, h):
 
 
 @njit(cache=True, error_model="numpy")
+def _smallest_in_cycle(he_next, h):
+    """The smallest half-edge index of the ``next``-cycle through ``h``."""
+    best = h
+    g = he_next[h]
+    while g != h:
+        if g < best:
+            best = g
+        g = he_next[g]
+    return best
+
+
+@njit(cache=True, error_model="numpy")
 def t1_cells(he_cell, he_next, he_prev, he_twin, h):
     """The cells (C1, C2, C3, C4) of a flip of ``h``: C1, C2 lose the edge, C3, C4 gain it."""
     t = he_twin[h]
@@ -140,10 +152,12 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     he_next[h] = w
     he_prev[w] = h
     he_cell[h] = c4
-    if cell_he[c1] == h:
-        cell_he[c1] = n1
-    if cell_he[c2] == t:
-        cell_he[c2] = n2
+    # keep cell_he canonical (the smallest half-edge of each cell), so that a tissue
+    # rebuilt from stored arrays walks its cells in the same order (bitwise resumes)
+    cell_he[c1] = _smallest_in_cycle(he_next, n1)
+    cell_he[c2] = _smallest_in_cycle(he_next, n2)
+    cell_he[c3] = _smallest_in_cycle(he_next, t)
+    cell_he[c4] = _smallest_in_cycle(he_next, h)
     return mx, my
 
 

@@ -16,17 +16,15 @@ their first axis; lengths in sqrt(A0), time in gamma/(K_A A0), stress in K_A A0)
                                        mean_perimeter, rms_speed)
     /observables/stress    (R, 2, 2)   tissue stress
     /t1/step, /t1/time     (T,)        every flip: step and time
-    /t1/cells              (T, 4)      int64 C1, C2 (lose the edge), C3, C4 (gain it)
-    /t1/xy                 (T, 2)      edge midpoint
-    /checkpoint/step       (1,)        int64 step of the latest recorded state
-    /checkpoint/positions, /checkpoint/halfedges, /checkpoint/box
-                                       that state, overwritten at every record
+    /t1/cells              (T, 4)      int32 C1, C2 (lose the edge), C3, C4 (gain it)
+    /t1/xy                 (T, 2)      edge midpoint after the flip
 
-Observables and the checkpoint are written every ``record_every`` steps, frames every
-``frame_every`` steps, and the file is flushed after each record.  The file is written
-in HDF5's single-writer/multiple-reader mode, so a killed run leaves a readable file;
-:meth:`TrajectoryWriter.resume` continues from the checkpoint, dropping anything
-written after it.
+Observables (and the T1 flips since the previous record) are written every
+``record_every`` steps, frames every ``frame_every`` steps, and the file is flushed
+after each record.  The file is written in HDF5's single-writer/multiple-reader mode,
+so a killed run leaves a readable file.  :meth:`TrajectoryWriter.resume` continues from
+the last frame, dropping the observables and flips recorded after it: the dynamics is
+deterministic, so the resumed run recomputes them exactly.
 """
 
 from __future__ import annotations
@@ -109,16 +107,18 @@ def _open(path, mode: str) -> h5py.File:
                 f"{str(path)!r} has schema version {version}; this vertexflow reads version "
                 f"{SCHEMA_VERSION}: use the vertexflow version that wrote it"
             )
-        for group in ("frames", "observables", "t1", "checkpoint"):
+        for group in ("frames", "observables", "t1"):
             if group not in f:
                 f.close()
                 raise TrajectoryError(f"{str(path)!r} lacks the group /{group}: the file is corrupt")
     return f
 
 
-def _series(group, name, shape, dtype):
+def _series(group, name, shape, dtype, compress: bool = False):
+    rows = max(1, 4096 // max(1, int(np.prod(shape, dtype=int))))
+    extra = {"compression": "lzf", "shuffle": True} if compress else {}
     return group.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape), dtype=dtype,
-                                chunks=(max(1, 4096 // max(1, int(np.prod(shape, dtype=int)))), *shape))
+                                chunks=(rows, *shape), **extra)
 
 
 def _append(dataset, rows) -> None:
@@ -138,6 +138,11 @@ class TrajectoryWriter:
         self._f = file
         self.frame_every = int(frame_every)
         self.path = file.filename
+        # dataset handles, looked up once (a lookup costs more than a small append)
+        self._obs = {name: file["observables"][name] for name in (*SCALAR_OBSERVABLES, "stress")}
+        self._t1 = {name: file["t1"][name] for name in ("step", "time", "cells", "xy")}
+        self._frames = {name: file["frames"][name]
+                        for name in ("step", "time", "box", "positions", "halfedges")}
 
     # ------------------------------------------------------------------ opening
     @classmethod
@@ -168,21 +173,17 @@ class TrajectoryWriter:
         frames.create_dataset("positions", shape=(0, V, 2), maxshape=(None, V, 2), dtype="f8",
                               chunks=(1, V, 2))
         frames.create_dataset("halfedges", shape=(0, H, 5), maxshape=(None, H, 5), dtype="i4",
-                              chunks=(1, H, 5))
+                              chunks=(1, H, 5), compression="lzf", shuffle=True)
         obs = f.create_group("observables")
         for name in SCALAR_OBSERVABLES:
             _series(obs, name, (), "i8" if name in _INT_SERIES else "f8")
         _series(obs, "stress", (2, 2), "f8")
         t1 = f.create_group("t1")
-        _series(t1, "step", (), "i8")
-        _series(t1, "time", (), "f8")
-        _series(t1, "cells", (4,), "i8")
-        _series(t1, "xy", (2,), "f8")
-        cp = f.create_group("checkpoint")
-        cp.create_dataset("step", data=np.array([-1], dtype=np.int64))
-        cp.create_dataset("positions", data=tissue.positions)
-        cp.create_dataset("halfedges", data=_halfedges(tissue))
-        cp.create_dataset("box", data=_box_row(tissue.box))
+        # repeated T1s (rhombile regime) make this log long and very compressible
+        _series(t1, "step", (), "i8", compress=True)
+        _series(t1, "time", (), "f8", compress=True)
+        _series(t1, "cells", (4,), "i4", compress=True)
+        _series(t1, "xy", (2,), "f8", compress=True)
         f.swmr_mode = True
         return cls(f, frame_every)
 
@@ -191,18 +192,20 @@ class TrajectoryWriter:
         """Reopen ``path`` for appending, to run up to ``steps`` total steps (stored in the
         parameters; default: the stored value).
 
-        Returns ``(writer, tissue, step, params, seed, t1_log)``: the checkpointed state,
-        its step, the stored run parameters and seed, and the T1 log up to it.  Rows
-        written after the checkpoint (a run killed mid-record) are dropped.
+        Returns ``(writer, tissue, step, params, seed, t1_log)``: the state of the last
+        frame, its step, the stored run parameters and seed, and the T1 log up to it.
+        Observables and flips recorded after that frame are dropped (the resumed run
+        recomputes them identically).
         """
-        f = _open(path, "r+")
+        f = _reopen_for_append(path)
         try:
-            step = int(f["checkpoint/step"][0])
-            if step < 0:
+            frames = f["frames"]
+            if frames["step"].shape[0] == 0:
                 raise TrajectoryError(
-                    f"{str(path)!r} holds no recorded state yet (killed before the first "
-                    "record); start a new run"
+                    f"{str(path)!r} holds no frame yet (killed before the first record); "
+                    "start a new run"
                 )
+            step = int(frames["step"][-1])
             params = json.loads(f.attrs["params"])
             if steps is not None:
                 if steps < step:
@@ -213,11 +216,9 @@ class TrajectoryWriter:
                 params["steps"] = int(steps)
                 f.attrs["params"] = json.dumps(params)
             seed = int(f.attrs["seed"])
-            cp = f["checkpoint"]
-            tissue = tissue_from_arrays(cp["positions"][...], cp["halfedges"][...],
-                                        cp["box"][...], bool(f.attrs["periodic"]))
+            tissue = tissue_from_arrays(frames["positions"][-1], frames["halfedges"][-1],
+                                        frames["box"][-1], bool(f.attrs["periodic"]))
             _truncate(f["observables"], f["observables/step"][...] <= step)
-            _truncate(f["frames"], f["frames/step"][...] <= step)
             _truncate(f["t1"], f["t1/step"][...] < step)
             t1_log = {"time": f["t1/time"][...], "cells": f["t1/cells"][...]}
         except (KeyError, ValueError) as exc:
@@ -232,40 +233,31 @@ class TrajectoryWriter:
     # ------------------------------------------------------------------ writing
     def has_step(self, step: int) -> bool:
         """Whether observables of ``step`` are already stored."""
-        steps = self._f["observables/step"]
+        steps = self._obs["step"]
         return steps.shape[0] > 0 and int(steps[-1]) >= step
 
     def record_t1(self, sim, flips) -> None:
         """Append a batch of flips (see :class:`vertexflow.simulation.T1Records`)."""
         if len(flips) == 0:
             return
-        g = self._f["t1"]
-        _append(g["step"], flips.step)
-        _append(g["time"], flips.time)
-        _append(g["cells"], flips.cells)
-        _append(g["xy"], flips.xy)
+        for name in ("step", "time", "cells", "xy"):
+            _append(self._t1[name], getattr(flips, name))
 
     def record(self, sim, obs: dict, flips) -> None:
-        """Append the flips, the observables, a frame (every ``frame_every`` steps) and the
-        checkpoint of ``sim``'s current state; flush."""
+        """Append the flips since the last record, the observables and, every
+        ``frame_every`` steps, a frame of ``sim``'s state; flush."""
         self.record_t1(sim, flips)
-        g = self._f["observables"]
         for name in SCALAR_OBSERVABLES:
-            _append(g[name], [obs[name]])
-        _append(g["stress"], [obs["stress"]])
-        tissue = sim.tissue
+            _append(self._obs[name], [obs[name]])
+        _append(self._obs["stress"], [obs["stress"]])
         if sim.step % self.frame_every == 0:
-            fr = self._f["frames"]
+            tissue = sim.tissue
+            fr = self._frames
             _append(fr["step"], [sim.step])
             _append(fr["time"], [sim.time])
             _append(fr["box"], [_box_row(tissue.box)])
             _append(fr["positions"], [tissue.positions])
             _append(fr["halfedges"], [_halfedges(tissue)])
-        cp = self._f["checkpoint"]
-        cp["positions"][...] = tissue.positions
-        cp["halfedges"][...] = _halfedges(tissue)
-        cp["box"][...] = _box_row(tissue.box)
-        cp["step"][0] = sim.step
         self._f.flush()
 
     def close(self) -> None:
@@ -278,6 +270,31 @@ class TrajectoryWriter:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _reopen_for_append(path) -> h5py.File:
+    """Open a trajectory for appending, also after its writer was killed.
+
+    A writer killed in single-writer/multiple-reader mode leaves the file marked "open
+    for writing", which HDF5 refuses to reopen for writing (its h5clear tool would clear
+    the mark).  The file is still readable, so it is copied to a fresh file that then
+    replaces it; this costs one copy of the file per resume.
+    """
+    path = Path(path)
+    tmp = path.with_name(path.name + ".resume-tmp")
+    src = _open(path, "r")
+    try:
+        with h5py.File(tmp, "w", libver="latest") as dst:
+            dst.attrs.update(dict(src.attrs))
+            for group in ("frames", "observables", "t1"):
+                src.copy(src[group], dst, name=group)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise TrajectoryError(f"{str(path)!r} could not be copied for resuming ({exc})") from None
+    finally:
+        src.close()
+    os.replace(tmp, path)
+    return _open(path, "r+")
 
 
 def _truncate(group, keep: np.ndarray) -> None:
