@@ -19,10 +19,17 @@ from .geometry import (
     elongation,
     shape_tensors,
 )
+from .config import RunConfig
 from .forces import forces_from_cell_stress
 from .mesh import Tissue
 from .model import VertexModel
+from .observables import T1RateCounter, cell_hexatic, coordination, g6, psi6, vertex_clusters
+from .preparation import prepare_stress_free
+from .runner import resume_run, start_run
+from .simulation import Simulation
 from .stress import cell_stress, tissue_stress
+from .topology import t1_flip
+from .trajectory import Trajectory, TrajectoryWriter, open_trajectory
 
 try:
     __version__ = _version("vertexflow")
