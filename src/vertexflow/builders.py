@@ -14,7 +14,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import Voronoi, cKDTree
 
 from .box import Box, wrap_positions
-from .errors import ParameterError
+from .errors import MeshError, ParameterError
 from .mesh import Tissue
 
 #: Circumradius of a regular hexagon of unit area.
@@ -56,6 +56,8 @@ def _best_honeycomb(n_cells: int):
         if n_cells % ny:
             continue
         nx = n_cells // ny
+        if nx < 2:  # a single column would make each cell its own neighbour
+            continue
         score = abs(np.log((nx * np.sqrt(3.0)) / (ny * 1.5)))
         if score <= np.log(MAX_ASPECT) and (best is None or score < best[0]):
             best = (score, nx, ny)
@@ -65,8 +67,8 @@ def _best_honeycomb(n_cells: int):
 def hexagonal_shape(n_cells: int) -> tuple[int, int]:
     """The (nx, ny) honeycomb of ``n_cells`` cells whose periodic box is nearest to square.
 
-    ``ny`` (the number of rows) must be even for the honeycomb to be periodic, so not
-    every count can be tiled; the error then suggests nearby counts that can.
+    ``ny`` (the number of rows) must be even for the honeycomb to be periodic and
+    ``nx >= 2``, so not every count can be tiled; the error then suggests nearby counts that can.
     """
     n_cells = _check_count("n_cells", n_cells)
     best = _best_honeycomb(n_cells)
@@ -75,7 +77,7 @@ def hexagonal_shape(n_cells: int) -> tuple[int, int]:
         hint = ", ".join(map(str, near[:6]))
         raise ParameterError(
             f"n_cells = {n_cells} cannot be tiled by a periodic honeycomb in a near-square box "
-            f"(it needs nx * ny with ny even and an aspect ratio within {MAX_ASPECT:g}); try one "
+            f"(it needs nx * ny with nx >= 2, ny even and an aspect ratio within {MAX_ASPECT:g}); try one "
             f"of {hint}, give shape=(nx, ny), or use the voronoi builder"
         )
     return best
@@ -147,7 +149,13 @@ def voronoi(n_cells: int = 1000, noise: float = 0.01, seed=None, aspect: float =
     cells = [vertex_of[offsets[k]:offsets[k + 1]] for k in range(n_cells)]
     if noise:
         positions = positions + rng.normal(0.0, noise, positions.shape)
-    return Tissue.from_polygons(_wrapped(positions, box), cells, box)
+    try:
+        return Tissue.from_polygons(_wrapped(positions, box), cells, box)
+    except MeshError as exc:  # tiny boxes: cells touch their own images
+        raise ParameterError(
+            f"voronoi(n_cells={n_cells}, seed={seed}) gives no valid periodic tissue ({exc}); "
+            "use more cells (about 20 or more) or another seed"
+        ) from None
 
 
 def single_cell(n_sides: int = 6, area: float = 1.0, noise: float = 0.01, seed=None) -> Tissue:

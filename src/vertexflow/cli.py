@@ -26,6 +26,8 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message):
         options = sorted({o for a in self._actions for o in a.option_strings if o.startswith("--")})
         hint = f"\nvalid options: {' '.join(options)}" if "unrecognized" in message else ""
+        if "required: command" in message:
+            hint = "\ncommands: run (simulate), info (inspect a trajectory); see vertexflow --help"
         self.exit(2, f"{self.prog}: error: {message}{hint}\n")
 
 

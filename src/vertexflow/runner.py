@@ -4,17 +4,18 @@ write its trajectory; or continue (resume) a trajectory file."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from .builders import hexagonal, single_cell, voronoi
 from .config import RunConfig
-from .errors import ParameterError
+from .errors import ParameterError, TrajectoryError
 from .model import VertexModel
 from .observables import T1RateCounter
 from .preparation import prepare_stress_free
 from .simulation import Simulation
-from .trajectory import TrajectoryWriter
+from .trajectory import TrajectoryWriter, open_trajectory
 
 
 @dataclass
@@ -58,6 +59,11 @@ def _simulation(tissue, config: RunConfig, step: int = 0, t1_counter=None) -> Si
 def start_run(config: RunConfig, out, progress: bool = True, overwrite: bool = False,
               log=print) -> RunResult:
     """Build, prepare (periodic tissues, if ``config.prepare``) and run ``config`` to ``out``."""
+    if Path(out).exists() and not overwrite:  # refuse before the (slow) preparation
+        raise TrajectoryError(
+            f"{str(out)!r} already exists; choose another --out, replace it with --overwrite, "
+            "or continue it with --resume"
+        )
     config = with_seed(config)
     model = model_from_config(config)
     tissue = build_tissue(config)
@@ -82,15 +88,17 @@ def resume_run(path, steps: int | None = None, progress: bool = True,
     ``overrides`` may only repeat the stored values: a resumed run cannot change its
     physics.  Returns the last observables.
     """
+    with open_trajectory(path) as traj:  # check before anything in the file changes
+        stored = traj.params
+    for key, value in (overrides or {}).items():
+        if stored.get(key) != value:
+            raise ParameterError(
+                f"--resume continues the stored run, which has {key} = {stored.get(key)!r}; "
+                f"it cannot be changed to {value!r} (only --steps may differ)"
+            )
     writer, tissue, step, params, seed, t1_log = TrajectoryWriter.resume(path, steps)
     try:
         config = RunConfig.from_dict(params)
-        for key, value in (overrides or {}).items():
-            if params.get(key) != value:
-                raise ParameterError(
-                    f"--resume continues the stored run, which has {key} = {params.get(key)!r}; "
-                    f"it cannot be changed to {value!r} (only --steps may differ)"
-                )
         counter = T1RateCounter.from_log(t1_log["time"], t1_log["cells"], tissue.n_cells,
                                          window=config.t1_window, t_start=0.0)
         sim = _simulation(tissue, config, step=step, t1_counter=counter)

@@ -79,13 +79,25 @@ def tissue_from_arrays(positions, halfedges, box_row, periodic: bool) -> Tissue:
                   cell_he, box)
 
 
+def _open_for_reading(path) -> h5py.File:
+    """Open read-only; a file still (or last) open for writing, i.e. a live or killed run,
+    is read in single-writer/multiple-reader mode.  Plain mode is tried first because it
+    checks the end of file, so a truncated file fails at once instead of hanging."""
+    try:
+        return h5py.File(path, "r")
+    except OSError as exc:
+        if "already open for write" not in str(exc):
+            raise
+    return h5py.File(path, "r", libver="latest", swmr=True)
+
+
 def _open(path, mode: str) -> h5py.File:
     path = Path(path)
     if mode != "w" and not path.exists():
         raise TrajectoryError(f"no trajectory file at {str(path)!r}; check the path")
     try:
         if mode == "r":
-            f = h5py.File(path, "r", libver="latest", swmr=True)
+            f = _open_for_reading(path)
         else:
             f = h5py.File(path, mode, libver="latest")
     except OSError as exc:
@@ -153,8 +165,8 @@ class TrajectoryWriter:
         path = Path(path)
         if path.exists() and not overwrite:
             raise TrajectoryError(
-                f"{str(path)!r} already exists; choose another --out, delete it, or continue it "
-                "with --resume"
+                f"{str(path)!r} already exists; choose another --out, replace it with "
+                "--overwrite, or continue it with --resume"
             )
         if path.parent and not path.parent.exists():
             raise TrajectoryError(f"the folder {str(path.parent)!r} does not exist; create it first")
@@ -207,11 +219,12 @@ class TrajectoryWriter:
                 )
             step = int(frames["step"][-1])
             params = json.loads(f.attrs["params"])
+            recorded = int(f["observables/step"][-1]) if f["observables/step"].shape[0] else step
             if steps is not None:
-                if steps < step:
+                if steps < recorded:
                     raise TrajectoryError(
-                        f"{str(path)!r} is already at step {step}; ask for --steps >= {step} "
-                        "to continue it"
+                        f"{str(path)!r} is already at step {recorded}; ask for --steps >= "
+                        f"{recorded} to continue it"
                     )
                 params["steps"] = int(steps)
                 f.attrs["params"] = json.dumps(params)

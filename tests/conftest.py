@@ -1,0 +1,57 @@
+"""Shared fixtures of the trajectory, CLI and error tests: small runs written to tmp paths."""
+
+import numpy as np
+import pytest
+
+from vertexflow.config import RunConfig
+from vertexflow.runner import start_run
+
+#: A small run with many T1 flips (random Voronoi start, strong activity).
+T1_RUN = dict(init="voronoi", cells=100, beta=0.45, steps=3000, seed=3, record_every=100,
+              frame_every=500)
+
+
+def quiet_run(config: RunConfig, path, **kwargs):
+    """``start_run`` without progress bar or log lines."""
+    return start_run(config, path, progress=False, log=lambda *a, **k: None, **kwargs)
+
+
+@pytest.fixture(scope="session")
+def t1_run(tmp_path_factory):
+    """(config, path) of one uninterrupted 3000-step voronoi run with T1s."""
+    config = RunConfig(**T1_RUN)
+    path = tmp_path_factory.mktemp("t1run") / "t1.h5"
+    quiet_run(config, path)
+    return config, path
+
+
+@pytest.fixture(scope="session")
+def hex_run(tmp_path_factory):
+    """(config, path) of a 500-step hexagonal run (no T1s), as `vertexflow run` makes it."""
+    config = RunConfig(cells=100, steps=500, seed=1, record_every=100, frame_every=100)
+    path = tmp_path_factory.mktemp("hexrun") / "hex.h5"
+    quiet_run(config, path)
+    return config, path
+
+
+def assert_same_trajectory(a, b):
+    """Bitwise equality of the observables, frames and T1 logs of two open trajectories."""
+    oa, ob = a.observables, b.observables
+    assert set(oa) == set(ob)
+    for name in oa:
+        assert oa[name].shape == ob[name].shape, name
+        differ = np.flatnonzero(np.any((oa[name] != ob[name]).reshape(len(oa[name]), -1), axis=1))
+        assert differ.size == 0, (
+            f"observable {name!r} differs at steps {oa['step'][differ][:10].tolist()}")
+    np.testing.assert_array_equal(a.frame_steps, b.frame_steps)
+    np.testing.assert_array_equal(a.frame_times, b.frame_times)
+    for i in range(a.n_frames):
+        fa, fb = a.frame(i), b.frame(i)
+        for name in ("positions", "he_src", "he_tgt", "he_cell", "he_next", "he_twin"):
+            assert np.array_equal(getattr(fa, name), getattr(fb, name)), \
+                f"frame {i} (step {a.frame_steps[i]}): {name} differs"
+        assert (fa.box.Lx, fa.box.Ly, fa.box.strain) == (fb.box.Lx, fb.box.Ly, fb.box.strain)
+    la, lb = a.t1_log, b.t1_log
+    for name in la:
+        assert la[name].shape == lb[name].shape, f"T1 log {name}: {la[name].shape} vs {lb[name].shape}"
+        assert np.array_equal(la[name], lb[name]), f"T1 log {name} differs"
