@@ -55,3 +55,15 @@ def assert_same_trajectory(a, b):
     for name in la:
         assert la[name].shape == lb[name].shape, f"T1 log {name}: {la[name].shape} vs {lb[name].shape}"
         assert np.array_equal(la[name], lb[name]), f"T1 log {name} differs"
+
+
+def run_cli(capsys, *argv):
+    """(exit code, stdout, stderr) of ``vertexflow *argv`` run in-process; SystemExit is caught."""
+    from vertexflow.cli import main
+
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err

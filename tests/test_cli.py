@@ -2,7 +2,6 @@
 `vertexflow info` (text and --json).  main(argv) is called in-process."""
 
 import json
-import os
 
 import numpy as np
 import pytest
@@ -11,19 +10,11 @@ from vertexflow.cli import main
 from vertexflow.config import RunConfig
 from vertexflow.trajectory import open_trajectory
 
+from conftest import run_cli
+
 SMALL = ["--cells", "100", "--steps", "500", "--seed", "1", "--quiet"]
 INFO_KEYS = ("step", "time", "q", "psi6", "Z", "k_T1", "n_T1", "energy", "stress", "mean_area",
              "mean_perimeter")
-
-
-def run_cli(capsys, *argv):
-    """(exit code, stdout, stderr) of ``vertexflow *argv``; SystemExit is caught."""
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope="module")

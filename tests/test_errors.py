@@ -11,7 +11,7 @@ import pytest
 
 import vertexflow as vf
 import vertexflow.simulation as simulation
-from conftest import quiet_run
+from conftest import quiet_run, run_cli
 from vertexflow.cli import main
 from vertexflow.config import RunConfig
 from vertexflow.errors import (MeshError, ParameterError, SimulationError, TrajectoryError,
@@ -20,15 +20,6 @@ from vertexflow.simulation import MAX_STABLE_DT, Simulation
 from vertexflow.trajectory import TrajectoryWriter, open_trajectory
 
 SHAPES = "edge, vertex_inertia, area_inertia"
-
-
-def run_cli(capsys, *argv):
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +41,7 @@ def test_non_positive_or_non_finite_dt(dt):
 
 
 def test_negative_dt_in_config_and_cli(tmp_path, capsys):
-    with pytest.raises(ParameterError, match=r"dt = -0\.01; expected a number > 0"):
+    with pytest.raises(ParameterError, match=r"dt = -0\.01; expected a finite number > 0"):
         RunConfig(dt=-0.01)
     code, _, err = run_cli(capsys, "run", "--out", tmp_path / "x.h5", "--cells", "100",
                            "--dt", "-0.01", "--quiet")

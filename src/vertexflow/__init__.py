@@ -35,3 +35,15 @@ try:
     __version__ = _version("vertexflow")
 except PackageNotFoundError:  # running from a source tree without installation
     __version__ = "0.0.0+unknown"
+
+__all__ = [
+    "Box", "Tissue", "VertexModel", "Simulation", "RunConfig",
+    "hexagonal", "voronoi", "single_cell", "from_arrays",
+    "cell_areas", "cell_perimeters", "cell_centres", "shape_tensors", "elongation",
+    "compute_geometry", "SHAPE_TENSORS", "forces_from_cell_stress", "cell_stress",
+    "tissue_stress", "psi6", "cell_hexatic", "coordination", "vertex_clusters", "g6",
+    "T1RateCounter", "t1_flip", "prepare_stress_free", "start_run", "resume_run",
+    "Trajectory", "TrajectoryWriter", "open_trajectory",
+    "VertexflowError", "ParameterError", "MeshError", "SimulationError", "TrajectoryError",
+    "__version__",
+]

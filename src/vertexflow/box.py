@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from .errors import ParameterError
+from .validation import require_number
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -107,15 +108,9 @@ class Box:
     @classmethod
     def periodic_box(cls, Lx: float, Ly: float, strain: float = 0.0) -> "Box":
         """A periodic box of sides ``Lx`` x ``Ly`` with Lees-Edwards ``strain``."""
-        for name, value in (("Lx", Lx), ("Ly", Ly)):
-            if not np.isfinite(value) or value <= 0:
-                raise ParameterError(
-                    f"box side {name} = {value!r}; expected a finite positive length "
-                    "(units of sqrt(A0))"
-                )
-        if not np.isfinite(strain):
-            raise ParameterError(f"box strain = {strain!r}; expected a finite number")
-        return cls(float(Lx), float(Ly), float(strain), True)
+        Lx = require_number("box side Lx", Lx, minimum=0, strict=True)
+        Ly = require_number("box side Ly", Ly, minimum=0, strict=True)
+        return cls(Lx, Ly, require_number("box strain", strain), True)
 
     @classmethod
     def free(cls) -> "Box":

@@ -16,6 +16,7 @@ from scipy.spatial import Voronoi, cKDTree
 from .box import Box, wrap_positions
 from .errors import MeshError, ParameterError
 from .mesh import Tissue
+from .validation import require_integer, require_number
 
 #: Circumradius of a regular hexagon of unit area.
 HEX_RADIUS = float(np.sqrt(2.0 / (3.0 * np.sqrt(3.0))))
@@ -30,18 +31,6 @@ def from_arrays(positions, cells, box_size=None, strain: float = 0.0) -> Tissue:
 
 def _rng(seed):
     return np.random.default_rng(seed)
-
-
-def _check_count(name: str, value, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ParameterError(f"{name} = {value!r}; expected an integer >= {minimum}")
-    return int(value)
-
-
-def _check_noise(noise) -> float:
-    if not np.isfinite(noise) or noise < 0:
-        raise ParameterError(f"noise = {noise!r}; expected a standard deviation >= 0")
-    return float(noise)
 
 
 #: Largest accepted box aspect ratio (either way) of a periodic honeycomb.
@@ -70,7 +59,7 @@ def hexagonal_shape(n_cells: int) -> tuple[int, int]:
     ``ny`` (the number of rows) must be even for the honeycomb to be periodic and
     ``nx >= 2``, so not every count can be tiled; the error then suggests nearby counts that can.
     """
-    n_cells = _check_count("n_cells", n_cells)
+    n_cells = require_integer("n_cells", n_cells, 1)
     best = _best_honeycomb(n_cells)
     if best is None:
         near = [n for n in range(max(2, n_cells - 20), n_cells + 21) if _best_honeycomb(n)]
@@ -102,10 +91,10 @@ def hexagonal(n_cells: int | None = 1000, shape: tuple[int, int] | None = None,
     if shape is None:
         nx, ny = hexagonal_shape(n_cells)
     else:
-        nx, ny = (_check_count("shape[0]", shape[0], 1), _check_count("shape[1]", shape[1], 2))
+        nx, ny = require_integer("shape[0]", shape[0], 2), require_integer("shape[1]", shape[1], 2)
         if ny % 2:
             raise ParameterError(f"shape = {shape}; the number of rows ny must be even")
-    noise = _check_noise(noise)
+    noise = require_number("noise", noise, minimum=0)
     R = HEX_RADIUS
     w = np.sqrt(3.0) * R
     box = Box.periodic_box(nx * w, ny * 1.5 * R)
@@ -126,8 +115,8 @@ def voronoi(n_cells: int = 1000, noise: float = 0.01, seed=None, aspect: float =
     tessellation is computed with :class:`scipy.spatial.Voronoi` on the 3x3 periodic images
     of the seeds; the regions of the central seeds become the cells.
     """
-    n_cells = _check_count("n_cells", n_cells, 3)
-    noise = _check_noise(noise)
+    n_cells = require_integer("n_cells", n_cells, 3)
+    noise = require_number("noise", noise, minimum=0)
     rng = _rng(seed)
     Ly = np.sqrt(n_cells / aspect)
     box = Box.periodic_box(aspect * Ly, Ly)
@@ -163,10 +152,9 @@ def single_cell(n_sides: int = 6, area: float = 1.0, noise: float = 0.01, seed=N
 
     The single-cell system of the supplement, Sec. II.C.
     """
-    n_sides = _check_count("n_sides", n_sides, 3)
-    if not area > 0:
-        raise ParameterError(f"area = {area!r}; expected a positive area")
-    noise = _check_noise(noise)
+    n_sides = require_integer("n_sides", n_sides, 3)
+    area = require_number("area", area, minimum=0, strict=True)
+    noise = require_number("noise", noise, minimum=0)
     radius = np.sqrt(2.0 * area / (n_sides * np.sin(2.0 * np.pi / n_sides)))
     angles = np.pi / 2 + 2.0 * np.pi * np.arange(n_sides) / n_sides
     positions = radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)

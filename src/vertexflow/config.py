@@ -12,10 +12,9 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from .errors import ParameterError
 from .geometry import SHAPE_TENSORS
+from .validation import require_choice, require_integer, require_number
 
 INITS = ("hexagonal", "voronoi", "single")
 
@@ -59,30 +58,26 @@ class RunConfig:
     prepare: bool = True
 
     def __post_init__(self):
-        _choice("init", self.init, INITS)
-        _choice("shape_tensor", self.shape_tensor, tuple(SHAPE_TENSORS))
-        _integer("cells", self.cells, 1)
-        _integer("steps", self.steps, 0)
-        _integer("record_every", self.record_every, 1)
-        _integer("frame_every", self.frame_every, 1)
+        require_choice("init", self.init, INITS)
+        require_choice("shape_tensor", self.shape_tensor, tuple(SHAPE_TENSORS))
+        require_integer("cells", self.cells, 1)
+        require_integer("steps", self.steps, 0)
+        require_integer("record_every", self.record_every, 1)
+        require_integer("frame_every", self.frame_every, 1)
         if self.frame_every % self.record_every:
             raise ParameterError(
                 f"frame_every = {self.frame_every} must be a multiple of record_every = "
                 f"{self.record_every} (frames are taken at record steps)"
             )
-        for name in ("beta", "p0", "ka", "kp", "a0", "gamma", "dt", "t1_threshold",
-                     "t1_window", "z_threshold", "noise"):
-            _number(name, getattr(self, name))
+        require_number("beta", self.beta)
         for name in ("ka", "a0", "gamma", "dt", "t1_window", "z_threshold"):
-            if getattr(self, name) <= 0:
-                raise ParameterError(f"{name} = {getattr(self, name)!r}; expected a number > 0")
+            require_number(name, getattr(self, name), minimum=0, strict=True)
         for name in ("kp", "p0", "t1_threshold", "noise"):
-            if getattr(self, name) < 0:
-                raise ParameterError(f"{name} = {getattr(self, name)!r}; expected a number >= 0")
+            require_number(name, getattr(self, name), minimum=0)
         if self.t1_new_length is not None:
-            _number("t1_new_length", self.t1_new_length)
+            require_number("t1_new_length", self.t1_new_length, minimum=0, strict=True)
         if self.seed is not None:
-            _integer("seed", self.seed, 0)
+            require_integer("seed", self.seed, 0)
         if not isinstance(self.prepare, bool):
             raise ParameterError(f"prepare = {self.prepare!r}; expected true or false")
         if self.init == "single" and self.cells != 1:
@@ -142,19 +137,3 @@ def load_toml(path) -> dict:
     values = {_normal(k): v for k, v in data.items()}
     check_keys(values, where=f" in {str(path)!r}")
     return values
-
-
-def _choice(name, value, options):
-    if value not in options:
-        raise ParameterError(f"{name} = {value!r}; valid values are {', '.join(options)}")
-
-
-def _integer(name, value, minimum):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ParameterError(f"{name} = {value!r}; expected an integer >= {minimum}")
-
-
-def _number(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
-            or not np.isfinite(value):
-        raise ParameterError(f"{name} = {value!r}; expected a finite number")

@@ -16,7 +16,7 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from .errors import ParameterError
+from .validation import require_number
 from .forces import distribute_forces, energy_kernel, model_cell_coefficients
 from .geometry import SHAPE_TENSORS, Geometry, compute_geometry, shape_tensor_code
 from .stress import cell_stress, tissue_stress
@@ -57,18 +57,11 @@ class VertexModel:
     shape_tensor: str = "edge"
 
     def __post_init__(self):
-        for name in ("K_A", "A0", "K_P", "P0", "beta"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-                raise ParameterError(f"{name} = {value!r}; expected a number")
-            if not np.isfinite(value):
-                raise ParameterError(f"{name} = {value!r}; expected a finite number")
+        require_number("beta", self.beta)
         for name in ("K_A", "A0"):
-            if getattr(self, name) <= 0:
-                raise ParameterError(f"{name} = {getattr(self, name)!r}; expected a positive number")
+            require_number(name, getattr(self, name), minimum=0, strict=True)
         for name in ("K_P", "P0"):
-            if getattr(self, name) < 0:
-                raise ParameterError(f"{name} = {getattr(self, name)!r}; expected a number >= 0")
+            require_number(name, getattr(self, name), minimum=0)
         shape_tensor_code(self.shape_tensor)
 
     # ------------------------------------------------------------------ helpers

@@ -42,6 +42,7 @@ from numba import njit
 
 from .box import min_image
 from .errors import ParameterError
+from .validation import require_number
 from .geometry import Geometry, compute_geometry, elongation
 from .mesh import Tissue
 
@@ -270,15 +271,6 @@ def _check_tissue(tissue) -> None:
         )
 
 
-def _check_positive(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ParameterError(f"{name} = {value!r}; expected a positive number")
-    value = float(value)
-    if not (np.isfinite(value) and value > 0):
-        raise ParameterError(f"{name} = {value!r}; expected a finite number > 0")
-    return value
-
-
 def _kernel_arrays(tissue):
     return (np.ascontiguousarray(tissue.positions, dtype=np.float64),
             np.ascontiguousarray(tissue.he_src, dtype=np.int64),
@@ -386,7 +378,7 @@ def g6(tissue, bins=50, r_max=None) -> tuple[np.ndarray, np.ndarray]:
             else:
                 extent = geom.centre.max(axis=0) - geom.centre.min(axis=0)
                 r_max = float(np.hypot(*extent)) * (1.0 + 1e-9) + 1e-300
-        r_max = _check_positive("r_max", r_max)
+        r_max = require_number("r_max", r_max, minimum=0, strict=True)
         edges = np.linspace(0.0, r_max, int(bins) + 1)
         uniform = True
     else:
@@ -440,7 +432,7 @@ def vertex_clusters(tissue, threshold: float = Z_THRESHOLD) -> tuple[np.ndarray,
         coordination Z_i of every vertex (e.g. to mark vertices with Z_i > 3).
     """
     _check_tissue(tissue)
-    threshold = _check_positive("threshold", threshold)
+    threshold = require_number("threshold", threshold, minimum=0, strict=True)
     pos, src, tgt, _, nxt, twin, cell_he = _kernel_arrays(tissue)
     labels = np.empty(tissue.n_verts, dtype=np.int64)
     n_clusters = vertex_cluster_kernel(pos, src, nxt, cell_he, tissue.box.params, threshold,
@@ -547,7 +539,7 @@ class T1RateCounter:
         if isinstance(n_cells, bool) or not isinstance(n_cells, numbers.Integral) or n_cells < 1:
             raise ParameterError(f"n_cells = {n_cells!r}; expected an integer >= 1")
         self.n_cells = int(n_cells)
-        self.window = _check_positive("window", window)
+        self.window = require_number("window", window, minimum=0, strict=True)
         if isinstance(t_start, bool) or not isinstance(t_start, numbers.Real) \
                 or not np.isfinite(t_start):
             raise ParameterError(f"t_start = {t_start!r}; expected a finite time")

@@ -19,6 +19,7 @@ from .geometry import Geometry, elongation, fill_geometry
 from .model import VertexModel
 from .observables import T1RateCounter, coordination, psi6
 from .stress import cell_stress_kernel
+from .validation import require_integer, require_number
 
 #: Largest accepted ``dt K_A A0 / gamma``.  Explicit Euler inverts cells of a random
 #: Voronoi tissue within a step for dt K_A A0/gamma >= 0.4 (measured at the default
@@ -63,16 +64,6 @@ class T1Records:
                      for f in ("step", "time", "cells", "xy")))
 
 
-def check_positive(name: str, value, allow_zero: bool = False) -> float:
-    """Refuse a non-number or a value out of range with a message naming it."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ParameterError(f"{name} = {value!r}; expected a number")
-    if not np.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ParameterError(f"{name} = {value!r}; expected a finite number {bound}")
-    return float(value)
-
-
 class Simulation:
     """Overdamped dynamics ``gamma dr_i/dt = F_i`` of a tissue under a :class:`VertexModel`.
 
@@ -108,28 +99,25 @@ class Simulation:
                  step: int = 0, t1_counter: T1RateCounter | None = None):
         if not isinstance(model, VertexModel):
             raise ParameterError(f"model = {model!r}; expected a vertexflow.VertexModel")
-        self.dt = check_positive("dt", dt)
-        self.gamma = check_positive("gamma", gamma)
+        self.dt = require_number("dt", dt, minimum=0, strict=True)
+        self.gamma = require_number("gamma", gamma, minimum=0, strict=True)
         limit = MAX_STABLE_DT * self.gamma / (model.K_A * model.A0)
         if self.dt > limit:
             raise ParameterError(
                 f"dt = {dt!r} is too large: explicit Euler inverts cells for dt K_A A0/gamma "
                 f"of about 0.4; use dt <= {limit:g} (the paper uses 0.01)"
             )
-        self.t1_threshold = check_positive("t1_threshold", t1_threshold, allow_zero=True)
+        self.t1_threshold = require_number("t1_threshold", t1_threshold, minimum=0)
         self.t1_new_length = (1.5 * self.t1_threshold if t1_new_length is None
-                              else check_positive("t1_new_length", t1_new_length))
+                              else require_number("t1_new_length", t1_new_length, minimum=0, strict=True))
         if self.t1_threshold > 0 and self.t1_new_length <= self.t1_threshold:
             raise ParameterError(
                 f"t1_new_length = {self.t1_new_length!r} must exceed t1_threshold = "
                 f"{self.t1_threshold!r}, or a flipped edge would flip back at once"
             )
-        if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) \
-                or record_every < 1:
-            raise ParameterError(f"record_every = {record_every!r}; expected an integer >= 1")
-        self.record_every = int(record_every)
-        self.t1_window = check_positive("t1_window", t1_window)
-        self.z_threshold = check_positive("z_threshold", z_threshold)
+        self.record_every = require_integer("record_every", record_every, 1)
+        self.t1_window = require_number("t1_window", t1_window, minimum=0, strict=True)
+        self.z_threshold = require_number("z_threshold", z_threshold, minimum=0, strict=True)
         tissue.validate()
         self.tissue = tissue
         self.model = model
@@ -164,8 +152,7 @@ class Simulation:
         Before the first step, a state whose step is a multiple of ``record_every`` and
         that ``writer`` has not stored (``writer.has_step(step)``) is recorded too.
         """
-        if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 0:
-            raise ParameterError(f"n_steps = {n_steps!r}; expected an integer >= 0")
+        require_integer("n_steps", n_steps, 0)
         t = self.tissue
         box = t.box.params
         params = self.model.params
