@@ -12,7 +12,6 @@ import pytest
 import vertexflow as vf
 import vertexflow.simulation as simulation
 from conftest import quiet_run, run_cli
-from vertexflow.cli import main
 from vertexflow.config import RunConfig
 from vertexflow.errors import (MeshError, ParameterError, SimulationError, TrajectoryError,
                                VertexflowError)
