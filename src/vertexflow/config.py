@@ -24,7 +24,7 @@ class RunConfig:
     """Everything that defines a run (units: lengths sqrt(A0), time gamma/(K_A A0)).
 
     ``init``: initial tissue (hexagonal, voronoi or single free cell); ``cells``: number
-    of cells; ``beta``, ``p0``, ``ka``, ``kp``, ``a0``, ``gamma``: the model's beta, P0,
+    of cells (default 1000, or 1 for a single cell); ``beta``, ``p0``, ``ka``, ``kp``, ``a0``, ``gamma``: the model's beta, P0,
     K_A, K_P, A0 and the vertex friction; ``shape_tensor``: edge, vertex_inertia or
     area_inertia; ``dt``: time step; ``steps``: total steps of the run;
     ``record_every``: observables and checkpoint every this many steps; ``frame_every``:
@@ -37,7 +37,7 @@ class RunConfig:
     """
 
     init: str = "hexagonal"
-    cells: int = 1000
+    cells: int | None = None
     beta: float = 0.3
     p0: float = 1.0
     ka: float = 1.0
@@ -59,6 +59,8 @@ class RunConfig:
 
     def __post_init__(self):
         require_choice("init", self.init, INITS)
+        if self.cells is None:  # 1000 cells, or the one cell of init = "single"
+            object.__setattr__(self, "cells", 1 if self.init == "single" else 1000)
         require_choice("shape_tensor", self.shape_tensor, tuple(SHAPE_TENSORS))
         require_integer("cells", self.cells, 1)
         require_integer("steps", self.steps, 0)
