@@ -54,14 +54,14 @@ T1_WINDOW = 100.0
 
 # ====================================================================== kernels
 @njit(cache=True, error_model="numpy")
-def edge_midpoint_offsets_kernel(positions, he_src, he_tgt, he_next, cell_he, box, out):
+def edge_midpoint_offsets_kernel(edge_vec, he_next, cell_he, out):
     """Fill ``out[h]`` (H, 2), for every half-edge h of a cell, with the offset of the
     midpoint of h from the vertex mean of its cell.
 
-    The cell polygon is unwrapped from its first vertex by summing the minimum images of
-    its edge vectors (exactly as :func:`~vertexflow.geometry.cell_shape_kernel` does), so
-    the offsets are exact for cells crossing a periodic (or Lees-Edwards) boundary.  Rows of
-    boundary half-edges (no cell) are left untouched.
+    The cell polygon is unwrapped from its first vertex by summing its edge vectors (the
+    minimum images of :mod:`vertexflow.geometry`), so the offsets are exact for cells
+    crossing a periodic (or Lees-Edwards) boundary.  Rows of boundary half-edges (no
+    cell) are left untouched.
     """
     for c in range(cell_he.shape[0]):
         h0 = cell_he[c]
@@ -72,10 +72,8 @@ def edge_midpoint_offsets_kernel(positions, he_src, he_tgt, he_next, cell_he, bo
         n = 0
         h = h0
         while True:
-            s = he_src[h]
-            t = he_tgt[h]
-            dx, dy = min_image(positions[t, 0] - positions[s, 0],
-                               positions[t, 1] - positions[s, 1], box)
+            dx = edge_vec[h, 0]
+            dy = edge_vec[h, 1]
             out[h, 0] = ox + 0.5 * dx
             out[h, 1] = oy + 0.5 * dy
             mx += ox
@@ -98,8 +96,7 @@ def edge_midpoint_offsets_kernel(positions, he_src, he_tgt, he_next, cell_he, bo
 
 
 @njit(cache=True, error_model="numpy")
-def hexatic_kernel(positions, he_src, he_tgt, he_cell, he_next, he_twin, cell_he, box,
-                   psi, n_bonds):
+def hexatic_kernel(edge_vec, he_cell, he_next, he_twin, cell_he, psi, n_bonds):
     """Fill ``psi`` (C,) complex128 with Psi_j and ``n_bonds`` (C,) int64 with N_j.
 
     Every half-edge h of cell j whose twin belongs to a cell k (boundary half-edges with
@@ -112,12 +109,12 @@ def hexatic_kernel(positions, he_src, he_tgt, he_cell, he_next, he_twin, cell_he
     any bond gets ``Psi_j = 0``.
     """
     n_cells = cell_he.shape[0]
-    mid = np.zeros((he_src.shape[0], 2))
-    edge_midpoint_offsets_kernel(positions, he_src, he_tgt, he_next, cell_he, box, mid)
+    mid = np.zeros((he_next.shape[0], 2))
+    edge_midpoint_offsets_kernel(edge_vec, he_next, cell_he, mid)
     re = np.zeros(n_cells)
     im = np.zeros(n_cells)
     n_bonds[:] = 0
-    for h in range(he_src.shape[0]):
+    for h in range(he_next.shape[0]):
         t = he_twin[h]
         cj = he_cell[h]
         ck = he_cell[t]
@@ -154,7 +151,7 @@ def _find(parent, i):
 
 
 @njit(cache=True, error_model="numpy")
-def vertex_cluster_kernel(positions, he_src, he_next, cell_he, box, threshold, labels):
+def vertex_cluster_kernel(edge_vec, he_src, he_next, cell_he, threshold, labels):
     """Cluster vertices closer than ``threshold``; fill ``labels`` (V,); return the count.
 
     Candidate pairs are all pairs of vertices of a common cell, at their distance within
@@ -163,7 +160,7 @@ def vertex_cluster_kernel(positions, he_src, he_next, cell_he, box, threshold, l
     clusters are the connected components.  Labels run 0..n_clusters-1 in order of each
     cluster's lowest vertex index.
     """
-    n_verts = positions.shape[0]
+    n_verts = labels.shape[0]
     parent = np.arange(n_verts)
     thr2 = threshold * threshold
     verts = np.empty(he_src.shape[0], dtype=np.int64)
@@ -179,12 +176,8 @@ def vertex_cluster_kernel(positions, he_src, he_next, cell_he, box, threshold, l
             verts[k] = he_src[h]
             ox[k] = x
             oy[k] = y
-            a = he_src[h]
-            b = he_src[he_next[h]]
-            dx, dy = min_image(positions[b, 0] - positions[a, 0],
-                               positions[b, 1] - positions[a, 1], box)
-            x += dx
-            y += dy
+            x += edge_vec[h, 0]
+            y += edge_vec[h, 1]
             k += 1
             h = he_next[h]
             if h == h0:
@@ -271,18 +264,14 @@ def _check_tissue(tissue) -> None:
         )
 
 
-def _kernel_arrays(tissue):
-    return (np.ascontiguousarray(tissue.positions, dtype=np.float64),
-            np.ascontiguousarray(tissue.he_src, dtype=np.int64),
-            np.ascontiguousarray(tissue.he_tgt, dtype=np.int64),
-            np.ascontiguousarray(tissue.he_cell, dtype=np.int64),
-            np.ascontiguousarray(tissue.he_next, dtype=np.int64),
-            np.ascontiguousarray(tissue.he_twin, dtype=np.int64),
-            np.ascontiguousarray(tissue.cell_he, dtype=np.int64))
+def _geometry(tissue, geom: Geometry | None) -> Geometry:
+    """``geom`` if given (it must belong to ``tissue``'s current state), else computed."""
+    _check_tissue(tissue)
+    return compute_geometry(tissue) if geom is None else geom
 
 
 # ====================================================================== hexatic order
-def cell_hexatic(tissue) -> np.ndarray:
+def cell_hexatic(tissue, geom: Geometry | None = None) -> np.ndarray:
     """Local hexatic order of every cell, complex array (n_cells,).
 
     .. math::
@@ -308,18 +297,19 @@ def cell_hexatic(tissue) -> np.ndarray:
       unambiguous (centres closer than half the box), and stays right in sheared boxes;
     * a cell with no bond (a lone free cell) has ``Psi_j = 0``.
 
+    ``geom`` (optional) is the tissue's current :class:`Geometry`, to skip recomputing it.
     Dimensionless; ``|Psi_j| <= 1``.  Example: ``vf.observables.cell_hexatic(vf.hexagonal(100,
     noise=0))`` is 1 for every cell.
     """
-    _check_tissue(tissue)
-    pos, src, tgt, cell, nxt, twin, cell_he = _kernel_arrays(tissue)
+    geom = _geometry(tissue, geom)
     psi = np.empty(tissue.n_cells, dtype=np.complex128)
     n_bonds = np.empty(tissue.n_cells, dtype=np.int64)
-    hexatic_kernel(pos, src, tgt, cell, nxt, twin, cell_he, tissue.box.params, psi, n_bonds)
+    hexatic_kernel(geom.edge_vec, tissue.he_cell, tissue.he_next, tissue.he_twin, tissue.cell_he,
+                   psi, n_bonds)
     return psi
 
 
-def psi6(tissue) -> float:
+def psi6(tissue, geom: Geometry | None = None) -> float:
     """Tissue hexatic order parameter (dimensionless, in [0, 1]).
 
     .. math::
@@ -330,7 +320,7 @@ def psi6(tissue) -> float:
     supplement Sec. "Bond-orientational correlation function"; MODEL.md "Observables").
     A perfect honeycomb, in any orientation, gives 1.
     """
-    return float(abs(np.mean(cell_hexatic(tissue))))
+    return float(abs(np.mean(cell_hexatic(tissue, geom))))
 
 
 def g6(tissue, bins=50, r_max=None) -> tuple[np.ndarray, np.ndarray]:
@@ -409,7 +399,8 @@ def g6(tissue, bins=50, r_max=None) -> tuple[np.ndarray, np.ndarray]:
 
 
 # ====================================================================== coordination
-def vertex_clusters(tissue, threshold: float = Z_THRESHOLD) -> tuple[np.ndarray, np.ndarray]:
+def vertex_clusters(tissue, threshold: float = Z_THRESHOLD,
+                    geom: Geometry | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Clusters of close vertices and their coordination numbers.
 
     Vertices closer than ``threshold`` (units of sqrt(A0)) to one another are grouped into
@@ -423,6 +414,8 @@ def vertex_clusters(tissue, threshold: float = Z_THRESHOLD) -> tuple[np.ndarray,
     rosette), and the vertex degree for a cluster of one vertex.  On a free boundary a
     boundary vertex of degree 2 has coordination 2.
 
+    ``geom`` (optional) is the tissue's current :class:`Geometry`, to skip recomputing it.
+
     Returns
     -------
     labels : (n_verts,) int64
@@ -431,14 +424,14 @@ def vertex_clusters(tissue, threshold: float = Z_THRESHOLD) -> tuple[np.ndarray,
         Coordination of every cluster.  ``cluster_coordination[labels]`` is the
         coordination Z_i of every vertex (e.g. to mark vertices with Z_i > 3).
     """
-    _check_tissue(tissue)
     threshold = require_number("threshold", threshold, minimum=0, strict=True)
-    pos, src, tgt, _, nxt, twin, cell_he = _kernel_arrays(tissue)
+    geom = _geometry(tissue, geom)
     labels = np.empty(tissue.n_verts, dtype=np.int64)
-    n_clusters = vertex_cluster_kernel(pos, src, nxt, cell_he, tissue.box.params, threshold,
-                                       labels)
+    n_clusters = vertex_cluster_kernel(geom.edge_vec, tissue.he_src, tissue.he_next,
+                                       tissue.cell_he, threshold, labels)
     coord = np.empty(n_clusters, dtype=np.int64)
-    cluster_coordination_kernel(labels, n_clusters, src, tgt, twin, coord)
+    cluster_coordination_kernel(labels, n_clusters, tissue.he_src, tissue.he_tgt, tissue.he_twin,
+                                coord)
     return labels, coord
 
 
@@ -449,7 +442,7 @@ def vertex_coordination(tissue, threshold: float = Z_THRESHOLD) -> np.ndarray:
     return coord[labels]
 
 
-def coordination(tissue, threshold: float = Z_THRESHOLD) -> float:
+def coordination(tissue, threshold: float = Z_THRESHOLD, geom: Geometry | None = None) -> float:
     """Mean vertex coordination number Z (dimensionless).
 
     .. math::
@@ -462,7 +455,7 @@ def coordination(tissue, threshold: float = Z_THRESHOLD) -> float:
     A perfect honeycomb has Z = 3, a perfect rhombile tiling Z = 4.  See
     :func:`vertex_clusters` for the clustering.
     """
-    _, coord = vertex_clusters(tissue, threshold)
+    _, coord = vertex_clusters(tissue, threshold, geom)
     return float(np.mean(coord))
 
 
