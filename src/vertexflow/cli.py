@@ -1,4 +1,4 @@
-"""The ``vertexflow`` command line: ``vertexflow run`` and ``vertexflow info``.
+"""The ``vertexflow`` command line: ``run``, ``info`` and ``shear step|ramp``.
 
 Run ``vertexflow run --help`` for every option.  Parameters come from the defaults of
 :class:`vertexflow.config.RunConfig`, then a TOML file (``--config``), then the
@@ -16,7 +16,7 @@ import numpy as np
 from .config import INITS, RunConfig, load_toml
 from .errors import VertexflowError
 from .geometry import SHAPE_TENSORS
-from .runner import resume_run, start_run
+from .runner import resume_ramp, resume_run, run_ramp, run_step_shear, start_run
 from .trajectory import open_trajectory
 
 
@@ -82,7 +82,38 @@ def build_parser() -> argparse.ArgumentParser:
                           description="Print the parameters and the last recorded observables.")
     info.add_argument("path", help="trajectory file")
     info.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.subcommands = {"run": run, "info": info}
+    shear = sub.add_parser("shear", help="shear modulus and yield stress (Lees-Edwards box)",
+                           description="Shear a relaxed tissue in a Lees-Edwards box.")
+    kinds = shear.add_subparsers(dest="protocol", parser_class=_Parser, required=True)
+    step = kinds.add_parser(
+        "step", help="step strain: long-time shear modulus G_xy",
+        description="Average sigma_xy over --window, impose --strain, relax for --relax, "
+                    "average again: G_xy = (<sigma_xy>_after - <sigma_xy>_before)/strain.")
+    step.add_argument("--strain", type=float, default=0.01, help="step strain (default 0.01)")
+    step.add_argument("--window", type=float, default=100.0,
+                      help="averaging window before and after, time units (default 100)")
+    ramp = kinds.add_parser(
+        "ramp", help="quasi-static shear ramp: stress-strain curve, yield stress",
+        description="Raise the strain by --strain-step, relax for --relax, record sigma_xy; "
+                    "up to --max-strain. Reports the yield stress (max sigma_xy) and G_xy.")
+    ramp.add_argument("--strain-step", type=float, default=0.01, help="default 0.01")
+    ramp.add_argument("--max-strain", type=float, default=3.0, help="default 3")
+    ramp.add_argument("--resume", action="store_true", help="continue the ramp stored in --out")
+    for p, default_out in ((step, None), (ramp, "ramp.h5")):
+        p.add_argument("source", nargs="?", help="trajectory whose last frame is sheared "
+                       "(default: a new tissue from the run options below)")
+        p.add_argument("--relax", type=float, default=100.0,
+                       help="relaxation time after the strain step(s), time units (default 100)")
+        p.add_argument("--out", default=default_out, help="trajectory file of the protocol"
+                       + ("" if default_out is None else f" (default {default_out})"))
+        p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+        p.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+        p.add_argument("--quiet", action="store_true", help="no progress bar")
+        p.add_argument("--config", help="TOML run parameters of a new tissue")
+        for option, key, kind, text in RUN_OPTIONS:
+            p.add_argument(option, dest=key, type=kind, default=None, help=text)
+        p.add_argument("--no-prepare", dest="prepare", action="store_false", default=None)
+    parser.subcommands = {"run": run, "info": info, "shear step": step, "shear ramp": ramp}
     return parser
 
 
@@ -107,6 +138,46 @@ def cmd_run(args) -> int:
     print(f"done: step {obs['step']} (time {obs['time']:g}), q = {obs['q']:.4f}, "
           f"psi6 = {obs['psi6']:.4f}, Z = {obs['Z']:.3f}, k_T1 = {obs['k_T1']:.3g}")
     print(f"results written to {result.path}  (inspect: vertexflow info {result.path})")
+    return 0
+
+
+def _shear_config(args) -> RunConfig | None:
+    given = _command_line_values(args)
+    if args.source is not None:
+        if given or args.config:
+            raise VertexflowError(
+                f"{', '.join('--' + k.replace('_', '-') for k in given) or '--config'} "
+                f"describe a new tissue, but {args.source!r} is given: its physics is used"
+            )
+        return None
+    values = load_toml(args.config) if args.config else {}
+    values.update(given)
+    return RunConfig.from_dict(values)
+
+
+def cmd_shear(args) -> int:
+    progress = not args.quiet
+    log = (lambda *a: None) if args.json else print
+    if args.protocol == "step":
+        result = run_step_shear(args.source, _shear_config(args), args.strain, args.relax,
+                                args.window, args.out, progress, args.overwrite, log)
+        if args.json:
+            print(json.dumps(result.to_dict()))
+        else:
+            print(f"G_xy = {result.G_xy:.6g} +- {result.G_xy_err:.2g}  (strain {result.strain:g}; "
+                  f"sigma_xy {result.sigma_before:.4g} -> {result.sigma_after:.4g})")
+        return 0
+    if args.resume:
+        result = resume_ramp(args.out, progress)
+    else:
+        result = run_ramp(args.source, _shear_config(args), args.strain_step, args.relax,
+                          args.max_strain, args.out, progress, args.overwrite, log)
+    if args.json:
+        print(json.dumps(result.to_dict()))
+    else:
+        print(f"yield stress {result.yield_stress:.6g} at strain {result.yield_strain:g}; "
+              f"G_xy (initial slope) = {result.G_xy:.6g}")
+        print(f"stress-strain curve written to {args.out}")
     return 0
 
 
@@ -154,9 +225,10 @@ def main(argv=None) -> int:
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
     if extra:  # report unknown options against the subcommand, listing its valid ones
-        parser.subcommands[args.command].error(f"unrecognized arguments: {' '.join(extra)}")
+        name = args.command + (f" {args.protocol}" if args.command == "shear" else "")
+        parser.subcommands[name].error(f"unrecognized arguments: {' '.join(extra)}")
     try:
-        return {"run": cmd_run, "info": cmd_info}[args.command](args)
+        return {"run": cmd_run, "info": cmd_info, "shear": cmd_shear}[args.command](args)
     except VertexflowError as exc:
         print(f"vertexflow: error: {exc}", file=sys.stderr)
         return 2

@@ -7,7 +7,8 @@ One step from step s to s + 1 (main text Eq. 2, ``gamma dr_i/dt = F_i``):
 2. T1 sweep, if any edge is shorter than Delta_T1: every eligible such edge is flipped
    and logged with step s (then the geometry around the flipped edges is recomputed);
 3. forces ``F_i = -dE/dr_i + beta sum_J Q_J . dA_J/dr_i``;
-4. ``r(s + 1) = r(s) + (dt / gamma) F``.
+4. ``r(s + 1) = r(s) + (dt / gamma) F``; under a shear rate, the box strain and the
+   vertices then move affinely by ``rate * dt`` (supplement Sec. I.C).
 
 :func:`advance` runs many steps without returning to Python; it returns early when
 the flip log is half full so that Python can drain it.
@@ -27,7 +28,7 @@ OK, BAD_CELL, LOG_FULL = 0, 1, 2
 
 @njit(cache=True, error_model="numpy")
 def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges, box,
-            params, shape_code, dt_over_gamma, n_steps, t1_threshold, t1_new_length,
+            params, shape_code, dt_over_gamma, strain_step, n_steps, t1_threshold, t1_new_length,
             edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre,
             area_stress, tension, forces,
             log_edge, log_cells, log_xy, log_step, n_logged, first_step):
@@ -36,7 +37,9 @@ def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_
     ``status`` is ``OK``, ``BAD_CELL`` (``cell`` is the offending cell; the positions are
     those at the start of the failing step) or ``LOG_FULL``.  Flips are appended to the
     log arrays from index ``n_logged`` with their global step ``first_step + k``.
-    ``forces`` holds the forces of the last completed step.
+    ``forces`` holds the forces of the last completed step.  A nonzero ``strain_step``
+    shears the box continuously: after every step the Lees-Edwards strain ``box[2]``
+    grows by it and every vertex moves affinely, ``x += strain_step * y``.
     """
     capacity = log_edge.shape[0]
     n_verts = positions.shape[0]
@@ -66,6 +69,10 @@ def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_
         for i in range(n_verts):
             positions[i, 0] += dt_over_gamma * forces[i, 0]
             positions[i, 1] += dt_over_gamma * forces[i, 1]
+        if strain_step != 0.0:
+            for i in range(n_verts):
+                positions[i, 0] += strain_step * positions[i, 1]
+            box[2] += strain_step
         if 2 * n_logged >= capacity:
             return k + 1, LOG_FULL, -1, n_logged
     return n_steps, OK, -1, n_logged

@@ -14,6 +14,7 @@ from .errors import ParameterError, TrajectoryError
 from .model import VertexModel
 from .observables import T1RateCounter
 from .preparation import prepare_stress_free
+from .rheology import ramp_shear, step_shear
 from .simulation import Simulation
 from .trajectory import TrajectoryWriter, open_trajectory
 
@@ -106,3 +107,87 @@ def resume_run(path, steps: int | None = None, progress: bool = True,
     finally:
         writer.close()
     return RunResult(str(path), config, observables, {})
+
+
+# ---------------------------------------------------------------------- shear protocols
+def shear_source(source=None, config: RunConfig | None = None, progress: bool = True,
+                 log=print):
+    """The relaxed state a shear protocol starts from, as ``(tissue, config, preparation)``.
+
+    ``source``: a trajectory file, whose last frame and parameters are used; otherwise
+    ``config`` describes a new tissue, which is prepared stress-free and run for
+    ``config.steps`` steps first.
+    """
+    if source is not None:
+        with open_trajectory(source) as traj:
+            return traj.frame(-1), RunConfig.from_dict(traj.params), traj.preparation
+    config = with_seed(config or RunConfig())
+    tissue = build_tissue(config)
+    preparation = {}
+    if config.prepare and tissue.box.periodic:
+        report = prepare_stress_free(tissue, model_from_config(config), dt=config.dt,
+                                     t1_threshold=config.t1_threshold)
+        preparation = report.to_dict()
+    if config.steps:
+        log(f"relaxing the new tissue for {config.steps} steps before shearing")
+        _simulation(tissue, config).run(config.steps, progress=progress)
+    return tissue, config, preparation
+
+
+def run_step_shear(source=None, config: RunConfig | None = None, strain: float = 0.01,
+                   relax: float = 100.0, window: float = 100.0, out=None,
+                   progress: bool = True, overwrite: bool = False, log=print):
+    """:func:`vertexflow.rheology.step_shear` from a file or new parameters; the stress
+    time series goes to ``out`` (a trajectory) if given.  Time restarts at 0."""
+    tissue, config, preparation = shear_source(source, config, progress, log)
+    if not tissue.box.periodic:
+        raise ParameterError("shearing needs a periodic box; a single free cell has none")
+    sim = _simulation(tissue, config)
+    protocol = {"kind": "shear_step", "strain": strain, "relax": relax, "window": window,
+                "source": None if source is None else str(source)}
+    if out is None:
+        return step_shear(sim, strain, relax, window, progress=progress)
+    with TrajectoryWriter.create(out, tissue, sim.model, config.to_dict(), config.seed,
+                                 config.frame_every, preparation, overwrite, protocol) as writer:
+        return step_shear(sim, strain, relax, window, writer=writer, progress=progress)
+
+
+def run_ramp(source=None, config: RunConfig | None = None, strain_step: float = 0.01,
+             relax: float = 100.0, max_strain: float = 3.0, out=None, progress: bool = True,
+             overwrite: bool = False, log=print):
+    """:func:`vertexflow.rheology.ramp_shear` from a file or new parameters, written to the
+    trajectory ``out`` with one record and one frame per strain step (so that
+    :func:`resume_ramp` can continue it).  Time restarts at 0."""
+    tissue, config, preparation = shear_source(source, config, progress, log)
+    if not tissue.box.periodic:
+        raise ParameterError("shearing needs a periodic box; a single free cell has none")
+    relax_steps = max(1, int(round(relax / config.dt)))
+    config = config.replace(record_every=relax_steps, frame_every=relax_steps,
+                            steps=relax_steps * int(round(max_strain / strain_step)))
+    sim = _simulation(tissue, config)
+    protocol = {"kind": "shear_ramp", "strain_step": strain_step, "relax": relax,
+                "max_strain": max_strain, "source": None if source is None else str(source)}
+    if out is None:
+        return ramp_shear(sim, strain_step, relax, max_strain, progress=progress)
+    with TrajectoryWriter.create(out, tissue, sim.model, config.to_dict(), config.seed,
+                                 config.frame_every, preparation, overwrite, protocol) as writer:
+        return ramp_shear(sim, strain_step, relax, max_strain, writer=writer, progress=progress)
+
+
+def resume_ramp(path, progress: bool = True):
+    """Continue the interrupted shear ramp stored in ``path`` to its maximal strain."""
+    with open_trajectory(path) as traj:
+        protocol = traj.protocol
+    if protocol.get("kind") != "shear_ramp":
+        raise ParameterError(f"{str(path)!r} holds no shear ramp (its protocol is {protocol or 'a plain run'})")
+    writer, tissue, step, params, seed, t1_log = TrajectoryWriter.resume(path)
+    try:
+        config = RunConfig.from_dict(params)
+        counter = T1RateCounter.from_log(t1_log["time"], t1_log["cells"], tissue.n_cells,
+                                         window=config.t1_window, t_start=0.0)
+        sim = _simulation(tissue, config, step=step, t1_counter=counter)
+        curve = (writer.series("strain"), writer.series("stress")[:, 0, 1], writer.series("n_T1"))
+        return ramp_shear(sim, protocol["strain_step"], protocol["relax"], protocol["max_strain"],
+                          writer=writer, progress=progress, curve=curve)
+    finally:
+        writer.close()

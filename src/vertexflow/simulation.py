@@ -12,7 +12,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from . import integrate
-from .box import wrap_positions
+from .box import Box, wrap_positions
 from .errors import ParameterError, SimulationError
 from .forces import distribute_forces, energy_kernel, model_cell_coefficients
 from .geometry import Geometry, elongation, fill_geometry
@@ -31,7 +31,7 @@ MAX_STABLE_DT = 0.1
 LOG_CAPACITY = 4096
 
 #: Names of the recorded observables, in the order they are stored.
-OBSERVABLES = ("step", "time", "q", "psi6", "Z", "k_T1", "n_T1", "energy", "stress",
+OBSERVABLES = ("step", "time", "strain", "q", "psi6", "Z", "k_T1", "n_T1", "energy", "stress",
                "mean_area", "mean_perimeter", "rms_speed")
 
 
@@ -138,9 +138,32 @@ class Simulation:
         """Current time ``step * dt``."""
         return self.step * self.dt
 
+    @property
+    def strain(self) -> float:
+        """Current Lees-Edwards simple shear strain gamma_xy of the box."""
+        return self.tissue.box.strain
+
+    def set_strain(self, strain: float) -> None:
+        """Impose the simple shear strain ``strain`` at once (supplement Sec. I.C.2-3).
+
+        Every vertex is mapped affinely from the unsheared reference,
+        ``x = x_ref + strain * y`` with ``x_ref = x - strain_old * y``, and the box gets
+        Lees-Edwards strain ``strain``.  Needs a periodic box.
+        """
+        t = self.tissue
+        new = t.box.with_strain(require_number("strain", strain))
+        t.positions[:, 0] += (new.strain - t.box.strain) * t.positions[:, 1]
+        t.box = new
+        wrap_positions(t.positions, new.params)
+
     # ------------------------------------------------------------------ loop
-    def run(self, n_steps: int, writer=None, progress: bool = False) -> dict:
+    def run(self, n_steps: int, writer=None, progress: bool = False,
+            strain_rate: float = 0.0) -> dict:
         """Advance ``n_steps`` steps; return the last recorded observables.
+
+        ``strain_rate`` (units 1/time) shears a periodic box continuously during the run:
+        after every step the strain grows by ``strain_rate * dt`` and the vertices move
+        affinely with it.
 
         Loop order of every step s -> s + 1: (1) geometry at r(s), stopping with
         :class:`SimulationError` on an inverted or NaN cell; (2) T1 sweep, flips logged
@@ -154,7 +177,10 @@ class Simulation:
         """
         require_integer("n_steps", n_steps, 0)
         t = self.tissue
-        box = t.box.params
+        strain_step = require_number("strain_rate", strain_rate) * self.dt
+        if strain_step and not t.box.periodic:
+            raise ParameterError("a free boundary (no box) cannot be sheared; use a periodic box")
+        box = t.box.params  # the kernel updates its strain under a shear rate
         params = self.model.params
         target = self.step + int(n_steps)
         last = None
@@ -171,13 +197,15 @@ class Simulation:
                 done, status, cell, n_logged = integrate.advance(
                     t.positions, t.he_src, t.he_tgt, t.he_cell, t.he_next, t.he_prev, t.he_twin,
                     t.cell_he, t.edges, box, params, self.model.shape_code, self.dt / self.gamma,
-                    chunk, self.t1_threshold, self.t1_new_length, g.edge_vec, g.edge_len,
+                    strain_step, chunk, self.t1_threshold, self.t1_new_length, g.edge_vec, g.edge_len,
                     g.edge_inv, g.area,
                     g.perimeter, g.q_edge, g.q_active, g.centre, self._area_stress,
                     self._tension, self._forces, self._log_edge, self._log_cells, self._log_xy,
                     self._log_step, 0, self.step)
                 failed_at = self.step + done
                 self.step += done
+                if strain_step:
+                    t.box = Box.from_params(box)
                 wrap_positions(t.positions, box)
                 pending.append(self._drain(n_logged))
                 bar.update(done)
@@ -222,7 +250,7 @@ class Simulation:
     def measure(self) -> dict:
         """Observables of the current state (MODEL.md, "Observables").
 
-        ``q`` mean cell elongation of the model's shape tensor; ``psi6`` hexatic order;
+        ``strain`` the box's Lees-Edwards strain; ``q`` mean cell elongation of the model's shape tensor; ``psi6`` hexatic order;
         ``Z`` mean cluster coordination; ``k_T1`` non-repeated T1 rate over the window
         (per cell per unit time); ``n_T1`` all flips so far (repeats included);
         ``energy``; ``stress`` the 2x2 tissue stress; ``mean_area``, ``mean_perimeter``;
@@ -243,6 +271,7 @@ class Simulation:
         return {
             "step": self.step,
             "time": self.time,
+            "strain": self.strain,
             "q": float(elongation(g.q_active).mean()),
             "psi6": psi6(t, g),
             "Z": coordination(t, self.z_threshold, g),

@@ -5,14 +5,15 @@ their first axis; lengths in sqrt(A0), time in gamma/(K_A A0), stress in K_A A0)
 
     /                      attrs: format, schema_version, vertexflow_version, created,
                                   seed, params (JSON: every run parameter),
-                                  model (JSON), preparation (JSON), periodic
+                                  model (JSON), preparation (JSON), periodic,
+                                  protocol (JSON: e.g. a shear ramp; {} for a plain run)
     /frames/step           (F,)        int64   step of each stored frame
     /frames/time           (F,)        float64
     /frames/box            (F, 3)      float64 Lx, Ly, Lees-Edwards strain
     /frames/positions      (F, V, 2)   float64 vertex positions
     /frames/halfedges      (F, H, 5)   int32   src, tgt, cell (-1: none), next, twin
-    /observables/<name>    (R,)        one series per observable (step, time, q, psi6,
-                                       Z, k_T1, n_T1, energy, mean_area,
+    /observables/<name>    (R,)        one series per observable (step, time, strain, q,
+                                       psi6, Z, k_T1, n_T1, energy, mean_area,
                                        mean_perimeter, rms_speed)
     /observables/stress    (R, 2, 2)   tissue stress
     /t1/step, /t1/time     (T,)        every flip: step and time
@@ -44,7 +45,7 @@ from .model import VertexModel
 
 FORMAT = "vertexflow-trajectory"
 SCHEMA_VERSION = 1
-SCALAR_OBSERVABLES = ("step", "time", "q", "psi6", "Z", "k_T1", "n_T1", "energy",
+SCALAR_OBSERVABLES = ("step", "time", "strain", "q", "psi6", "Z", "k_T1", "n_T1", "energy",
                       "mean_area", "mean_perimeter", "rms_speed")
 _INT_SERIES = {"step", "n_T1"}
 
@@ -160,8 +161,11 @@ class TrajectoryWriter:
     @classmethod
     def create(cls, path, tissue: Tissue, model: VertexModel, params: dict, seed: int,
                frame_every: int, preparation: dict | None = None,
-               overwrite: bool = False) -> "TrajectoryWriter":
-        """A new trajectory file; refuses to replace an existing one unless ``overwrite``."""
+               overwrite: bool = False, protocol: dict | None = None) -> "TrajectoryWriter":
+        """A new trajectory file; refuses to replace an existing one unless ``overwrite``.
+
+        ``protocol`` describes a protocol beyond plain dynamics (e.g. a shear ramp), stored
+        as JSON so that it can be resumed."""
         path = Path(path)
         if path.exists() and not overwrite:
             raise TrajectoryError(
@@ -176,6 +180,7 @@ class TrajectoryWriter:
             "created": datetime.datetime.now(datetime.timezone.utc).isoformat(),
             "seed": int(seed), "params": json.dumps(params), "model": json.dumps(model.to_dict()),
             "preparation": json.dumps(preparation or {}), "periodic": bool(tissue.box.periodic),
+            "protocol": json.dumps(protocol or {}),
         })
         V, H = tissue.n_verts, tissue.n_half_edges
         frames = f.create_group("frames")
@@ -244,6 +249,10 @@ class TrajectoryWriter:
         return cls(f, int(params["frame_every"])), tissue, step, params, seed, t1_log
 
     # ------------------------------------------------------------------ writing
+    def series(self, name: str) -> np.ndarray:
+        """The stored values of the observable ``name`` (e.g. to continue a curve)."""
+        return self._obs[name][...]
+
     def has_step(self, step: int) -> bool:
         """Whether observables of ``step`` are already stored."""
         steps = self._obs["step"]
@@ -335,6 +344,7 @@ class Trajectory:
             self.params = json.loads(self._f.attrs["params"])
             self.model = VertexModel(**json.loads(self._f.attrs["model"]))
             self.preparation = json.loads(self._f.attrs["preparation"])
+            self.protocol = json.loads(self._f.attrs.get("protocol", "{}"))
         except (KeyError, ValueError, TypeError) as exc:
             self._f.close()
             raise TrajectoryError(f"{self.path!r} has corrupt metadata ({exc})") from None
