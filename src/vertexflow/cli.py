@@ -211,7 +211,7 @@ def cmd_info(args) -> int:
     for key, value in data["params"].items():
         print(f"  {key:<16}{_fmt(value)}")
     print("\nlast observables")
-    for key in ("step", "time", "q", "psi6", "Z", "k_T1", "n_T1", "energy", "stress",
+    for key in ("step", "time", "strain", "q", "psi6", "Z", "k_T1", "n_T1", "energy", "stress",
                 "mean_area", "mean_perimeter", "rms_speed"):
         print(f"  {key:<16}{_fmt(data[key])}")
     if data["preparation"]:
