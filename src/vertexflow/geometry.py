@@ -354,6 +354,54 @@ def compute_geometry(tissue, shape_tensor: str = "edge") -> Geometry:
     return geom
 
 
+@njit(cache=True, error_model="numpy")
+def _polygons_kernel(positions, he_src, he_next, cell_he, edge_vec, centre, points, offsets):
+    k = 0
+    for c in range(cell_he.shape[0]):
+        offsets[c] = k
+        h0 = cell_he[c]
+        start = k
+        x = 0.0
+        y = 0.0
+        h = h0
+        while True:
+            points[k, 0] = x
+            points[k, 1] = y
+            x += edge_vec[h, 0]
+            y += edge_vec[h, 1]
+            k += 1
+            h = he_next[h]
+            if h == h0:
+                break
+        mx = 0.0
+        my = 0.0
+        for j in range(start, k):
+            mx += points[j, 0]
+            my += points[j, 1]
+        mx /= k - start
+        my /= k - start
+        for j in range(start, k):  # place the polygon around its (wrapped) vertex mean
+            points[j, 0] += centre[c, 0] - mx
+            points[j, 1] += centre[c, 1] - my
+    offsets[cell_he.shape[0]] = k
+
+
+def cell_polygons(tissue, geom: Geometry | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Every cell as an unwrapped polygon whose vertex mean lies in the box.
+
+    Returns ``(points, offsets)``: cell c is ``points[offsets[c]:offsets[c + 1]]``
+    (counterclockwise, units sqrt(A0)).  Cells crossing the periodic boundary come out
+    whole, extending past the box edge (for drawing and export).
+    """
+    geom = compute_geometry(tissue) if geom is None else geom
+    n_points = int(np.count_nonzero(tissue.he_cell >= 0))
+    points = np.empty((n_points, 2))
+    offsets = np.empty(tissue.n_cells + 1, dtype=np.int64)
+    _polygons_kernel(tissue.positions, tissue.he_src, tissue.he_next, tissue.cell_he,
+                     geom.edge_vec, geom.centre, points, offsets)
+    return points, offsets
+
+
 def as_tensors(q: np.ndarray) -> np.ndarray:
     """(C, 2) arrays of (Q_xx, Q_xy) as symmetric traceless (C, 2, 2) tensors."""
     out = np.empty((q.shape[0], 2, 2))

@@ -31,7 +31,7 @@ MAX_STABLE_DT = 0.1
 LOG_CAPACITY = 4096
 
 #: Names of the recorded observables, in the order they are stored.
-OBSERVABLES = ("step", "time", "strain", "q", "psi6", "Z", "k_T1", "n_T1", "energy", "stress",
+OBSERVABLES = ("step", "time", "strain", "beta", "q", "psi6", "Z", "k_T1", "n_T1", "energy", "stress",
                "mean_area", "mean_perimeter", "rms_speed")
 
 
@@ -250,7 +250,8 @@ class Simulation:
     def measure(self) -> dict:
         """Observables of the current state (MODEL.md, "Observables").
 
-        ``strain`` the box's Lees-Edwards strain; ``q`` mean cell elongation of the model's shape tensor; ``psi6`` hexatic order;
+        ``strain`` the box's Lees-Edwards strain; ``beta`` the activity (it changes in an
+        activity ramp); ``q`` mean cell elongation of the model's shape tensor; ``psi6`` hexatic order;
         ``Z`` mean cluster coordination; ``k_T1`` non-repeated T1 rate over the window
         (per cell per unit time); ``n_T1`` all flips so far (repeats included);
         ``energy``; ``stress`` the 2x2 tissue stress; ``mean_area``, ``mean_perimeter``;
@@ -272,6 +273,7 @@ class Simulation:
             "step": self.step,
             "time": self.time,
             "strain": self.strain,
+            "beta": self.model.beta,
             "q": float(elongation(g.q_active).mean()),
             "psi6": psi6(t, g),
             "Z": coordination(t, self.z_threshold, g),

@@ -12,8 +12,8 @@ their first axis; lengths in sqrt(A0), time in gamma/(K_A A0), stress in K_A A0)
     /frames/box            (F, 3)      float64 Lx, Ly, Lees-Edwards strain
     /frames/positions      (F, V, 2)   float64 vertex positions
     /frames/halfedges      (F, H, 5)   int32   src, tgt, cell (-1: none), next, twin
-    /observables/<name>    (R,)        one series per observable (step, time, strain, q,
-                                       psi6, Z, k_T1, n_T1, energy, mean_area,
+    /observables/<name>    (R,)        one series per observable (step, time, strain,
+                                       beta, q, psi6, Z, k_T1, n_T1, energy, mean_area,
                                        mean_perimeter, rms_speed)
     /observables/stress    (R, 2, 2)   tissue stress
     /t1/step, /t1/time     (T,)        every flip: step and time
@@ -45,7 +45,7 @@ from .model import VertexModel
 
 FORMAT = "vertexflow-trajectory"
 SCHEMA_VERSION = 1
-SCALAR_OBSERVABLES = ("step", "time", "strain", "q", "psi6", "Z", "k_T1", "n_T1", "energy",
+SCALAR_OBSERVABLES = ("step", "time", "strain", "beta", "q", "psi6", "Z", "k_T1", "n_T1", "energy",
                       "mean_area", "mean_perimeter", "rms_speed")
 _INT_SERIES = {"step", "n_T1"}
 
@@ -374,6 +374,13 @@ class Trajectory:
         fr = self._f["frames"]
         return tissue_from_arrays(fr["positions"][index], fr["halfedges"][index],
                                   fr["box"][index], self.periodic)
+
+    def beta_at(self, step: int) -> float:
+        """The activity beta recorded at ``step`` (it changes during an activity ramp)."""
+        g = self._f["observables"]
+        steps = g["step"][...]
+        k = int(np.searchsorted(steps, step, side="right")) - 1
+        return float(g["beta"][max(k, 0)]) if steps.size else self.model.beta
 
     @property
     def observables(self) -> dict:
