@@ -1,4 +1,5 @@
-"""The ``vertexflow`` command line: ``run``, ``info`` and ``shear step|ramp``.
+"""The ``vertexflow`` command line: ``run``, ``info``, ``shear step|ramp``, ``plot``,
+``movie``, ``export`` and ``ramp`` (activity ramp).
 
 Run ``vertexflow run --help`` for every option.  Parameters come from the defaults of
 :class:`vertexflow.config.RunConfig`, then a TOML file (``--config``), then the
@@ -16,7 +17,9 @@ import numpy as np
 from .config import INITS, RunConfig, load_toml
 from .errors import VertexflowError
 from .geometry import SHAPE_TENSORS
-from .runner import resume_ramp, resume_run, run_ramp, run_step_shear, start_run
+from .plotting import COLORS
+from .runner import (resume_activity_ramp, resume_ramp, resume_run, run_activity_ramp, run_ramp,
+                     run_step_shear, start_run)
 from .trajectory import open_trajectory
 
 
@@ -113,13 +116,63 @@ def build_parser() -> argparse.ArgumentParser:
         for option, key, kind, text in RUN_OPTIONS:
             p.add_argument(option, dest=key, type=kind, default=None, help=text)
         p.add_argument("--no-prepare", dest="prepare", action="store_false", default=None)
-    parser.subcommands = {"run": run, "info": info, "shear step": step, "shear ramp": ramp}
+    plot = sub.add_parser("plot", help="draw a frame (or the observables) to an image",
+                          description="Draw a frame of a trajectory, or its observables.")
+    plot.add_argument("path", help="trajectory file")
+    plot.add_argument("-o", "--output", default="snapshot.png", help="image file (default snapshot.png)")
+    plot.add_argument("--frame", type=int, default=-1, help="frame index (default -1: the last)")
+    plot.add_argument("--color", default="q", choices=COLORS, help="cell colouring (default q)")
+    plot.add_argument("--bars", action="store_true", help="cell orientation bars")
+    plot.add_argument("--t1", action="store_true", help="mark the T1s of the last k_T1 window")
+    plot.add_argument("--no-rosettes", dest="rosettes", action="store_false",
+                      help="do not mark vertices with Z_i > 3")
+    plot.add_argument("--observables", action="store_true",
+                      help="plot the time series of q, psi6, Z, k_T1, energy, stress instead")
+    plot.add_argument("--dpi", type=int, default=100)
+
+    movie = sub.add_parser("movie", help="render the frames into an MP4 movie",
+                           description="Render a trajectory's frames into an MP4 (H.264).")
+    movie.add_argument("path", help="trajectory file")
+    movie.add_argument("-o", "--output", default="movie.mp4", help="MP4 file (default movie.mp4)")
+    movie.add_argument("--fps", type=float, default=20.0)
+    movie.add_argument("--stride", type=int, default=1, help="every N-th frame (default 1)")
+    movie.add_argument("--color", default="q", choices=COLORS)
+    movie.add_argument("--bars", action="store_true")
+    movie.add_argument("--size", type=int, default=640, help="width and height in pixels")
+    movie.add_argument("--quiet", action="store_true")
+
+    export = sub.add_parser("export", help="frames as polygon meshes for ParaView (meshio)",
+                            description="Write the frames as VTK (.vtu + .pvd) or XDMF meshes.")
+    export.add_argument("path", help="trajectory file")
+    export.add_argument("-o", "--output", default="export", help="output path prefix")
+    export.add_argument("--format", default="vtk", choices=("vtk", "xdmf"))
+    export.add_argument("--stride", type=int, default=1)
+    export.add_argument("--quiet", action="store_true")
+
+    aramp = sub.add_parser("ramp", help="activity ramp: beta raised step by step (Movie S1)",
+                           description="Raise beta by --dbeta from --beta-start to --beta-end, "
+                                       "relaxing --t-relax after each step, in one trajectory.")
+    aramp.add_argument("--beta-start", type=float, default=0.17)
+    aramp.add_argument("--beta-end", type=float, default=0.5)
+    aramp.add_argument("--dbeta", type=float, default=0.003)
+    aramp.add_argument("--t-relax", type=float, default=1000.0)
+    aramp.add_argument("--out", default="activity_ramp.h5")
+    aramp.add_argument("--config", help="TOML run parameters")
+    for option, key, kind, text in RUN_OPTIONS:
+        if key not in ("beta", "steps"):
+            aramp.add_argument(option, dest=key, type=kind, default=None, help=text)
+    aramp.add_argument("--no-prepare", dest="prepare", action="store_false", default=None)
+    aramp.add_argument("--resume", action="store_true", help="continue the ramp stored in --out")
+    aramp.add_argument("--overwrite", action="store_true")
+    aramp.add_argument("--quiet", action="store_true")
+    parser.subcommands = {"run": run, "info": info, "shear step": step, "shear ramp": ramp,
+                          "plot": plot, "movie": movie, "export": export, "ramp": aramp}
     return parser
 
 
 def _command_line_values(args) -> dict:
     keys = [key for _, key, _, _ in RUN_OPTIONS] + ["prepare"]
-    return {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
+    return {k: getattr(args, k) for k in keys if getattr(args, k, None) is not None}
 
 
 def cmd_run(args) -> int:
@@ -181,6 +234,64 @@ def cmd_shear(args) -> int:
     return 0
 
 
+def cmd_plot(args) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plotting import plot_frame, plot_observables
+
+    with open_trajectory(args.path) as traj:
+        if args.observables:
+            fig = plot_observables(traj)
+        else:
+            if not -traj.n_frames <= args.frame < traj.n_frames:
+                raise VertexflowError(
+                    f"--frame {args.frame} is out of range: {args.path!r} has {traj.n_frames} "
+                    f"frames (use 0..{traj.n_frames - 1} or -1 for the last)"
+                )
+            fig, ax = plt.subplots(figsize=(6.4, 6))
+            plot_frame(traj, args.frame, ax=ax, color=args.color, bars=args.bars, t1=args.t1,
+                       rosettes=args.rosettes)
+        fig.savefig(args.output, dpi=args.dpi)
+    print(f"wrote {args.output}")
+    return 0
+
+
+def cmd_movie(args) -> int:
+    from .movie import write_movie
+
+    n = write_movie(args.path, args.output, fps=args.fps, stride=args.stride, color=args.color,
+                    bars=args.bars, size=args.size, progress=not args.quiet)
+    print(f"wrote {args.output} ({n} frames)")
+    return 0
+
+
+def cmd_export(args) -> int:
+    from .export import export_trajectory
+
+    files = export_trajectory(args.path, args.output, format=args.format, stride=args.stride,
+                              progress=not args.quiet)
+    print(f"wrote {len(files)} file(s): {files[0]}{' ...' if len(files) > 1 else ''}")
+    return 0
+
+
+def cmd_ramp(args) -> int:
+    if args.resume:
+        result = resume_activity_ramp(args.out, progress=not args.quiet)
+    else:
+        values = load_toml(args.config) if args.config else {}
+        values.update(_command_line_values(args))
+        values.pop("beta", None)
+        result = run_activity_ramp(RunConfig.from_dict(values), args.out, args.beta_start,
+                                   args.beta_end, args.dbeta, args.t_relax,
+                                   progress=not args.quiet, overwrite=args.overwrite)
+    obs = result.observables
+    print(f"done: beta = {obs['beta']:g} at step {obs['step']}; results written to {result.path}")
+    return 0
+
+
 def info_dict(path) -> dict:
     """The content of ``vertexflow info --json``."""
     with open_trajectory(path) as traj:
@@ -228,7 +339,9 @@ def main(argv=None) -> int:
         name = args.command + (f" {args.protocol}" if args.command == "shear" else "")
         parser.subcommands[name].error(f"unrecognized arguments: {' '.join(extra)}")
     try:
-        return {"run": cmd_run, "info": cmd_info, "shear": cmd_shear}[args.command](args)
+        commands = {"run": cmd_run, "info": cmd_info, "shear": cmd_shear, "plot": cmd_plot,
+                    "movie": cmd_movie, "export": cmd_export, "ramp": cmd_ramp}
+        return commands[args.command](args)
     except VertexflowError as exc:
         print(f"vertexflow: error: {exc}", file=sys.stderr)
         return 2

@@ -61,7 +61,8 @@ from __future__ import annotations
 
 import numbers
 import os
-from dataclasses import dataclass
+import re
+from dataclasses import dataclass, replace
 from pathlib import Path
 from xml.etree import ElementTree as ET
 from xml.sax.saxutils import quoteattr
@@ -281,8 +282,7 @@ def _add_vtu_field_data(path: Path, time: float, step: int) -> None:
         "</FieldData>\n"
     )
     text = path.read_bytes()
-    tag = b"<UnstructuredGrid>"
-    at = text.index(tag) + len(tag)
+    at = re.search(rb"<UnstructuredGrid[^>]*>", text).end()
     path.write_bytes(text[:at] + b"\n" + field.encode() + text[at:].lstrip(b"\n"))
 
 
@@ -406,14 +406,15 @@ def _output_prefix(out, format: str) -> Path:
     return out
 
 
-def _is_trajectory_file(path: Path) -> bool:
-    try:
-        import h5py
+def _may_be_trajectory(path: Path) -> bool:
+    """Whether the existing HDF5 file ``path`` is (or, unreadable, might be) a trajectory."""
+    import h5py
 
+    try:
         with h5py.File(path, "r") as f:
             return f.attrs.get("format") == TRAJECTORY_FORMAT
-    except OSError:
-        return False
+    except OSError:  # locked by a running simulation, or not HDF5: do not touch it
+        return True
 
 
 def _frame_model(traj: Trajectory, step: int):
@@ -427,8 +428,6 @@ def _frame_model(traj: Trajectory, step: int):
         return traj.model
     if beta == traj.model.beta:
         return traj.model
-    from dataclasses import replace
-
     return replace(traj.model, beta=beta)
 
 
@@ -492,10 +491,10 @@ def export_trajectory(path, out, format: str = "vtk", stride: int = 1, frames=No
             targets = [Path(f"{prefix}.xdmf"), Path(f"{prefix}.h5")]
         for target in targets:
             if target.resolve() == source or (target.suffix == ".h5" and target.exists()
-                                              and _is_trajectory_file(target)):
+                                              and _may_be_trajectory(target)):
                 raise ParameterError(
-                    f"exporting to out = {str(out)!r} would overwrite the trajectory "
-                    f"{str(target)!r}; choose another out"
+                    f"exporting to out = {str(out)!r} would overwrite {str(target)!r}, a "
+                    "trajectory (or a file that cannot be checked); choose another out"
                 )
         steps, times = traj.frame_steps, traj.frame_times
         from tqdm import tqdm

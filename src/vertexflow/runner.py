@@ -191,3 +191,86 @@ def resume_ramp(path, progress: bool = True):
                           writer=writer, progress=progress, curve=curve)
     finally:
         writer.close()
+
+
+# ---------------------------------------------------------------------- activity ramp
+def activity_betas(beta_start: float, beta_end: float, dbeta: float) -> np.ndarray:
+    """beta_start, beta_start + dbeta, ... up to beta_end (included within rounding)."""
+    if not dbeta > 0 or beta_end < beta_start:
+        raise ParameterError(
+            f"beta from {beta_start} to {beta_end} in steps of {dbeta}: expected dbeta > 0 "
+            "and beta_end >= beta_start"
+        )
+    n = int(np.floor((beta_end - beta_start) / dbeta + 1e-9)) + 1
+    return beta_start + dbeta * np.arange(n)
+
+
+def _activity_loop(sim, writer, betas, relax_steps: int, progress: bool) -> dict:
+    """Run the ramp from ``sim.step``: beta_k = betas[step // relax_steps]."""
+    total = relax_steps * len(betas)
+    obs = None
+    while sim.step < total:
+        k = sim.step // relax_steps
+        sim.set_beta(float(betas[k]))
+        if progress:
+            print(f"beta = {betas[k]:.4f} ({k + 1}/{len(betas)})", flush=True)
+        obs = sim.run(min((k + 1) * relax_steps, total) - sim.step, writer=writer,
+                      progress=progress)
+    return obs if obs is not None else sim.measure()
+
+
+def run_activity_ramp(config: RunConfig, out, beta_start: float = 0.17, beta_end: float = 0.5,
+                      dbeta: float = 0.003, t_relax: float = 1000.0, progress: bool = True,
+                      overwrite: bool = False, log=print) -> RunResult:
+    """The activity ramp of Movie S1: beta raised by ``dbeta`` from ``beta_start`` to
+    ``beta_end``, relaxing ``t_relax`` after each step, all in one trajectory (the
+    recorded ``beta`` series says which beta every record has).  ``config.steps`` is
+    replaced by the ramp's length."""
+    betas = activity_betas(beta_start, beta_end, dbeta)
+    relax_steps = max(1, int(round(t_relax / config.dt)))
+    if relax_steps % config.record_every:
+        raise ParameterError(
+            f"t_relax = {t_relax} is {relax_steps} steps, not a multiple of record_every = "
+            f"{config.record_every}"
+        )
+    config = config.replace(beta=float(betas[0]), steps=relax_steps * len(betas))
+    protocol = {"kind": "activity_ramp", "beta_start": beta_start, "beta_end": beta_end,
+                "dbeta": dbeta, "t_relax": t_relax, "relax_steps": relax_steps}
+    if Path(out).exists() and not overwrite:
+        raise TrajectoryError(
+            f"{str(out)!r} already exists; choose another --out, replace it with --overwrite, "
+            "or continue it with --resume"
+        )
+    config = with_seed(config)
+    tissue = build_tissue(config)
+    preparation = {}
+    if config.prepare and tissue.box.periodic:
+        report = prepare_stress_free(tissue, model_from_config(config), dt=config.dt,
+                                     t1_threshold=config.t1_threshold)
+        preparation = report.to_dict()
+        log(f"stress-free preparation: {report.rounds} round(s), max |sigma| = "
+            f"{np.abs(report.stress).max():.2e}")
+    sim = _simulation(tissue, config)
+    with TrajectoryWriter.create(out, tissue, sim.model, config.to_dict(), config.seed,
+                                 config.frame_every, preparation, overwrite, protocol) as writer:
+        obs = _activity_loop(sim, writer, betas, relax_steps, progress)
+    return RunResult(str(out), config, obs, preparation)
+
+
+def resume_activity_ramp(path, progress: bool = True) -> RunResult:
+    """Continue an interrupted activity ramp stored in ``path``."""
+    with open_trajectory(path) as traj:
+        protocol = traj.protocol
+    if protocol.get("kind") != "activity_ramp":
+        raise ParameterError(f"{str(path)!r} holds no activity ramp (protocol {protocol or 'none'})")
+    writer, tissue, step, params, seed, t1_log = TrajectoryWriter.resume(path)
+    try:
+        config = RunConfig.from_dict(params)
+        betas = activity_betas(protocol["beta_start"], protocol["beta_end"], protocol["dbeta"])
+        counter = T1RateCounter.from_log(t1_log["time"], t1_log["cells"], tissue.n_cells,
+                                         window=config.t1_window, t_start=0.0)
+        sim = _simulation(tissue, config, step=step, t1_counter=counter)
+        obs = _activity_loop(sim, writer, betas, protocol["relax_steps"], progress)
+    finally:
+        writer.close()
+    return RunResult(str(path), config, obs, {})

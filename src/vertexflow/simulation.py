@@ -6,7 +6,7 @@ kernel :func:`vertexflow.integrate.advance`.  Time is in units of gamma/(K_A A0)
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -142,6 +142,10 @@ class Simulation:
     def strain(self) -> float:
         """Current Lees-Edwards simple shear strain gamma_xy of the box."""
         return self.tissue.box.strain
+
+    def set_beta(self, beta: float) -> None:
+        """Change the activity beta from the next step on (an activity ramp, Movie S1)."""
+        self.model = replace(self.model, beta=require_number("beta", beta))
 
     def set_strain(self, strain: float) -> None:
         """Impose the simple shear strain ``strain`` at once (supplement Sec. I.C.2-3).
