@@ -1,11 +1,13 @@
 """Fig. 1e of the paper at reduced size: long-time shear modulus G_xy and yield stress
 sigma_yield against the activity beta, P0 = 1, hexagonal start.
 
-For every beta: a hexagonal tissue is prepared stress-free and run to steady state
+For every beta: hexagonal tissues are prepared stress-free and run to steady state
 (``--steady`` time units); G_xy is measured by a step strain of 0.01 (relaxation and
-averaging windows ``--relax``), and sigma_yield as the maximum of a quasi-static shear
-ramp (strain steps 0.01, relaxation ``--relax`` after each, up to ``--max-strain``),
-both from the same steady state (supplement Sec. I.C).
+averaging windows ``--relax``) and averaged over ``--runs`` independent tissues (mean and
+standard error, as the paper's inset uses several runs: single small active tissues
+fluctuate strongly); sigma_yield is the maximum of a quasi-static shear ramp (strain
+steps 0.01, relaxation ``--relax`` after each, up to ``--max-strain``) from the steady
+state of the first tissue (supplement Sec. I.C).
 
 Usage::
 
@@ -27,25 +29,40 @@ from pathlib import Path
 import numpy as np
 
 
-def measure(beta: float, cells: int, steady: float, relax: float, max_strain: float,
-            seed: int) -> dict:
+def steady_state(beta: float, cells: int, steady: float, seed: int):
     import vertexflow as vf
-    from vertexflow.rheology import ramp_shear, step_shear
 
     model = vf.VertexModel(K_P=0.02, P0=1.0, beta=beta)
     tissue = vf.hexagonal(cells, seed=seed)
     vf.prepare_stress_free(tissue, model)
     sim = vf.Simulation(tissue, model, record_every=100)
     sim.run(int(round(steady / sim.dt)))
-    steady_obs = sim.measure()
-    start = tissue.copy()
-    g = step_shear(sim, strain=0.01, relax=relax, window=relax)
-    ramp_sim = vf.Simulation(start, model, record_every=100, step=sim.step)
+    return sim
+
+
+def measure(beta: float, cells: int, steady: float, relax: float, max_strain: float,
+            seed: int, runs: int) -> dict:
+    """G_xy averaged over ``runs`` independent tissues (seeds seed, seed + 1, ...), and the
+    yield stress from the shear ramp of the first one."""
+    import vertexflow as vf
+    from vertexflow.rheology import ramp_shear, step_shear
+
+    moduli = []
+    for k in range(runs):
+        sim = steady_state(beta, cells, steady, seed + k)
+        if k == 0:
+            steady_obs = sim.measure()
+            start = sim.tissue.copy()
+            step0 = sim.step
+        moduli.append(step_shear(sim, strain=0.01, relax=relax, window=relax).G_xy)
+    ramp_sim = vf.Simulation(start, sim.model, record_every=100, step=step0)
     ramp = ramp_shear(ramp_sim, strain_step=0.01, relax=relax, max_strain=max_strain)
-    return {"beta": beta, "G_xy": g.G_xy, "G_xy_err": g.G_xy_err,
-            "yield_stress": ramp.yield_stress, "yield_strain": ramp.yield_strain,
-            "G_ramp": ramp.G_xy, "q": steady_obs["q"], "psi6": steady_obs["psi6"],
-            "Z": steady_obs["Z"], "k_T1": steady_obs["k_T1"]}
+    moduli = np.array(moduli)
+    err = moduli.std(ddof=1) / np.sqrt(runs) if runs > 1 else 0.0
+    return {"beta": beta, "G_xy": float(moduli.mean()), "G_xy_err": float(err),
+            "G_xy_runs": runs, "yield_stress": ramp.yield_stress,
+            "yield_strain": ramp.yield_strain, "G_ramp": ramp.G_xy, "q": steady_obs["q"],
+            "psi6": steady_obs["psi6"], "Z": steady_obs["Z"], "k_T1": steady_obs["k_T1"]}
 
 
 def main() -> None:
@@ -58,6 +75,8 @@ def main() -> None:
     parser.add_argument("--relax", type=float, default=100.0)
     parser.add_argument("--max-strain", type=float, default=3.0)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--runs", type=int, default=8,
+                        help="independent tissues averaged for G_xy (mean +- standard error)")
     parser.add_argument("--workers", type=int, default=os.cpu_count())
     parser.add_argument("--out", default=".", help="folder for fig1e.csv and fig1e.png")
     args = parser.parse_args()
@@ -67,7 +86,7 @@ def main() -> None:
     start = time.time()
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         jobs = [pool.submit(measure, b, args.cells, args.steady, args.relax, args.max_strain,
-                            args.seed) for b in args.betas]
+                            args.seed, args.runs) for b in args.betas]
         rows = []
         for job in jobs:
             rows.append(job.result())
@@ -93,7 +112,8 @@ def main() -> None:
     beta = np.array([r["beta"] for r in rows])
     fig, ax = plt.subplots(figsize=(5, 3.5), dpi=120)
     ax.errorbar(beta, [r["G_xy"] for r in rows], yerr=[r["G_xy_err"] for r in rows],
-                marker="o", ms=4, capsize=2, label=r"$G_{xy}$ (step strain 0.01)")
+                marker="o", ms=4, capsize=2,
+                label=rf"$G_{{xy}}$ (step strain 0.01, {args.runs} runs)")
     ax.plot(beta, [r["yield_stress"] for r in rows], "s-", ms=4,
             label=r"$\sigma_{\rm yield}$ (ramp maximum)")
     ax.axhline(0, color="k", lw=0.5)
