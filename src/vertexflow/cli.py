@@ -147,6 +147,7 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("-o", "--output", default="export", help="output path prefix")
     export.add_argument("--format", default="vtk", choices=("vtk", "xdmf"))
     export.add_argument("--stride", type=int, default=1)
+    export.add_argument("--frames", type=int, nargs="+", help="frame indices (default: all)")
     export.add_argument("--quiet", action="store_true")
 
     aramp = sub.add_parser("ramp", help="activity ramp: beta raised step by step (Movie S1)",
@@ -272,7 +273,7 @@ def cmd_export(args) -> int:
     from .export import export_trajectory
 
     files = export_trajectory(args.path, args.output, format=args.format, stride=args.stride,
-                              progress=not args.quiet)
+                              frames=args.frames, progress=not args.quiet)
     print(f"wrote {len(files)} file(s): {files[0]}{' ...' if len(files) > 1 else ''}")
     return 0
 

@@ -1,22 +1,22 @@
-"""The main job: build the tissue a :class:`RunConfig` describes, prepare it, run it and
-write its trajectory; or continue (resume) a trajectory file."""
+"""The jobs behind the command line: build the tissue a :class:`RunConfig` describes,
+prepare it, run it and write its trajectory, or continue (resume) a trajectory file; the
+same for the shear protocols and the activity ramp."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from .builders import hexagonal, single_cell, voronoi
 from .config import RunConfig
-from .errors import ParameterError, TrajectoryError
+from .errors import ParameterError
 from .model import VertexModel
 from .observables import T1RateCounter
 from .preparation import prepare_stress_free
 from .rheology import ramp_shear, step_shear
 from .simulation import Simulation
-from .trajectory import TrajectoryWriter, open_trajectory
+from .trajectory import TrajectoryWriter, open_trajectory, refuse_existing
 
 
 @dataclass
@@ -57,26 +57,51 @@ def _simulation(tissue, config: RunConfig, step: int = 0, t1_counter=None) -> Si
                       z_threshold=config.z_threshold, step=step, t1_counter=t1_counter)
 
 
+def prepared_tissue(config: RunConfig, log=print):
+    """The initial tissue of ``config`` (seed set), prepared stress-free if it is periodic
+    and ``config.prepare``; returns ``(tissue, preparation report as a dict)``."""
+    tissue = build_tissue(config)
+    if not (config.prepare and tissue.box.periodic):
+        return tissue, {}
+    report = prepare_stress_free(tissue, model_from_config(config), dt=config.dt,
+                                 t1_threshold=config.t1_threshold)
+    log(f"stress-free preparation: {report.rounds} round(s), scale factors "
+        f"{', '.join(f'{s:.4f}' for s in report.scale_factors)}, max |sigma| = "
+        f"{np.abs(report.stress).max():.2e}")
+    return tissue, report.to_dict()
+
+
+def _resumed(path, steps: int | None = None, kind: str | None = None):
+    """Reopen ``path`` for appending: ``(writer, simulation, config, protocol)``, the
+    simulation at the last frame with its T1 history.  ``kind`` is the protocol the file
+    must hold (None: a plain run)."""
+    with open_trajectory(path) as traj:  # check before anything in the file changes
+        protocol = traj.protocol
+    if protocol.get("kind") != kind:
+        raise ParameterError(
+            f"{str(path)!r} holds {protocol.get('kind') or 'a plain run'}, not "
+            f"{kind or 'a plain run'}: continue it with the command that made it"
+        )
+    writer, tissue, step, params, seed, t1_log = TrajectoryWriter.resume(path, steps)
+    try:
+        config = RunConfig.from_dict(params)
+        counter = T1RateCounter.from_log(t1_log["time"], t1_log["cells"], tissue.n_cells,
+                                         window=config.t1_window, t_start=0.0)
+        sim = _simulation(tissue, config, step=step, t1_counter=counter)
+    except BaseException:
+        writer.close()
+        raise
+    return writer, sim, config, protocol
+
+
 def start_run(config: RunConfig, out, progress: bool = True, overwrite: bool = False,
               log=print) -> RunResult:
     """Build, prepare (periodic tissues, if ``config.prepare``) and run ``config`` to ``out``."""
-    if Path(out).exists() and not overwrite:  # refuse before the (slow) preparation
-        raise TrajectoryError(
-            f"{str(out)!r} already exists; choose another --out, replace it with --overwrite, "
-            "or continue it with --resume"
-        )
+    refuse_existing(out, overwrite)  # before the (slow) preparation
     config = with_seed(config)
-    model = model_from_config(config)
-    tissue = build_tissue(config)
-    preparation = {}
-    if config.prepare and tissue.box.periodic:
-        report = prepare_stress_free(tissue, model, dt=config.dt, t1_threshold=config.t1_threshold)
-        preparation = report.to_dict()
-        log(f"stress-free preparation: {report.rounds} round(s), scale factors "
-            f"{', '.join(f'{s:.4f}' for s in report.scale_factors)}, max |sigma| = "
-            f"{np.abs(report.stress).max():.2e}")
+    tissue, preparation = prepared_tissue(config, log)
     sim = _simulation(tissue, config)
-    with TrajectoryWriter.create(out, tissue, model, config.to_dict(), config.seed,
+    with TrajectoryWriter.create(out, tissue, sim.model, config.to_dict(), config.seed,
                                  config.frame_every, preparation, overwrite=overwrite) as writer:
         observables = sim.run(config.steps, writer=writer, progress=progress)
     return RunResult(str(out), config, observables, preparation)
@@ -97,15 +122,9 @@ def resume_run(path, steps: int | None = None, progress: bool = True,
                 f"--resume continues the stored run, which has {key} = {stored.get(key)!r}; "
                 f"it cannot be changed to {value!r} (only --steps may differ)"
             )
-    writer, tissue, step, params, seed, t1_log = TrajectoryWriter.resume(path, steps)
-    try:
-        config = RunConfig.from_dict(params)
-        counter = T1RateCounter.from_log(t1_log["time"], t1_log["cells"], tissue.n_cells,
-                                         window=config.t1_window, t_start=0.0)
-        sim = _simulation(tissue, config, step=step, t1_counter=counter)
-        observables = sim.run(config.steps - step, writer=writer, progress=progress)
-    finally:
-        writer.close()
+    writer, sim, config, _ = _resumed(path, steps)
+    with writer:
+        observables = sim.run(config.steps - sim.step, writer=writer, progress=progress)
     return RunResult(str(path), config, observables, {})
 
 
@@ -122,12 +141,7 @@ def shear_source(source=None, config: RunConfig | None = None, progress: bool = 
         with open_trajectory(source) as traj:
             return traj.frame(-1), RunConfig.from_dict(traj.params), traj.preparation
     config = with_seed(config or RunConfig())
-    tissue = build_tissue(config)
-    preparation = {}
-    if config.prepare and tissue.box.periodic:
-        report = prepare_stress_free(tissue, model_from_config(config), dt=config.dt,
-                                     t1_threshold=config.t1_threshold)
-        preparation = report.to_dict()
+    tissue, preparation = prepared_tissue(config, log)
     if config.steps:
         log(f"relaxing the new tissue for {config.steps} steps before shearing")
         _simulation(tissue, config).run(config.steps, progress=progress)
@@ -176,21 +190,11 @@ def run_ramp(source=None, config: RunConfig | None = None, strain_step: float = 
 
 def resume_ramp(path, progress: bool = True):
     """Continue the interrupted shear ramp stored in ``path`` to its maximal strain."""
-    with open_trajectory(path) as traj:
-        protocol = traj.protocol
-    if protocol.get("kind") != "shear_ramp":
-        raise ParameterError(f"{str(path)!r} holds no shear ramp (its protocol is {protocol or 'a plain run'})")
-    writer, tissue, step, params, seed, t1_log = TrajectoryWriter.resume(path)
-    try:
-        config = RunConfig.from_dict(params)
-        counter = T1RateCounter.from_log(t1_log["time"], t1_log["cells"], tissue.n_cells,
-                                         window=config.t1_window, t_start=0.0)
-        sim = _simulation(tissue, config, step=step, t1_counter=counter)
+    writer, sim, config, protocol = _resumed(path, kind="shear_ramp")
+    with writer:
         curve = (writer.series("strain"), writer.series("stress")[:, 0, 1], writer.series("n_T1"))
         return ramp_shear(sim, protocol["strain_step"], protocol["relax"], protocol["max_strain"],
                           writer=writer, progress=progress, curve=curve)
-    finally:
-        writer.close()
 
 
 # ---------------------------------------------------------------------- activity ramp
@@ -236,20 +240,9 @@ def run_activity_ramp(config: RunConfig, out, beta_start: float = 0.17, beta_end
     config = config.replace(beta=float(betas[0]), steps=relax_steps * len(betas))
     protocol = {"kind": "activity_ramp", "beta_start": beta_start, "beta_end": beta_end,
                 "dbeta": dbeta, "t_relax": t_relax, "relax_steps": relax_steps}
-    if Path(out).exists() and not overwrite:
-        raise TrajectoryError(
-            f"{str(out)!r} already exists; choose another --out, replace it with --overwrite, "
-            "or continue it with --resume"
-        )
+    refuse_existing(out, overwrite)
     config = with_seed(config)
-    tissue = build_tissue(config)
-    preparation = {}
-    if config.prepare and tissue.box.periodic:
-        report = prepare_stress_free(tissue, model_from_config(config), dt=config.dt,
-                                     t1_threshold=config.t1_threshold)
-        preparation = report.to_dict()
-        log(f"stress-free preparation: {report.rounds} round(s), max |sigma| = "
-            f"{np.abs(report.stress).max():.2e}")
+    tissue, preparation = prepared_tissue(config, log)
     sim = _simulation(tissue, config)
     with TrajectoryWriter.create(out, tissue, sim.model, config.to_dict(), config.seed,
                                  config.frame_every, preparation, overwrite, protocol) as writer:
@@ -259,18 +252,8 @@ def run_activity_ramp(config: RunConfig, out, beta_start: float = 0.17, beta_end
 
 def resume_activity_ramp(path, progress: bool = True) -> RunResult:
     """Continue an interrupted activity ramp stored in ``path``."""
-    with open_trajectory(path) as traj:
-        protocol = traj.protocol
-    if protocol.get("kind") != "activity_ramp":
-        raise ParameterError(f"{str(path)!r} holds no activity ramp (protocol {protocol or 'none'})")
-    writer, tissue, step, params, seed, t1_log = TrajectoryWriter.resume(path)
-    try:
-        config = RunConfig.from_dict(params)
+    writer, sim, config, protocol = _resumed(path, kind="activity_ramp")
+    with writer:
         betas = activity_betas(protocol["beta_start"], protocol["beta_end"], protocol["dbeta"])
-        counter = T1RateCounter.from_log(t1_log["time"], t1_log["cells"], tissue.n_cells,
-                                         window=config.t1_window, t_start=0.0)
-        sim = _simulation(tissue, config, step=step, t1_counter=counter)
         obs = _activity_loop(sim, writer, betas, protocol["relax_steps"], progress)
-    finally:
-        writer.close()
     return RunResult(str(path), config, obs, {})

@@ -80,6 +80,15 @@ def tissue_from_arrays(positions, halfedges, box_row, periodic: bool) -> Tissue:
                   cell_he, box)
 
 
+def refuse_existing(path, overwrite: bool = False) -> None:
+    """Refuse to replace an existing file unless ``overwrite``."""
+    if Path(path).exists() and not overwrite:
+        raise TrajectoryError(
+            f"{str(path)!r} already exists; choose another --out, replace it with "
+            "--overwrite, or continue it with --resume"
+        )
+
+
 def _open_for_reading(path) -> h5py.File:
     """Open read-only; a file still (or last) open for writing, i.e. a live or killed run,
     is read in single-writer/multiple-reader mode.  Plain mode is tried first because it
@@ -167,11 +176,7 @@ class TrajectoryWriter:
         ``protocol`` describes a protocol beyond plain dynamics (e.g. a shear ramp), stored
         as JSON so that it can be resumed."""
         path = Path(path)
-        if path.exists() and not overwrite:
-            raise TrajectoryError(
-                f"{str(path)!r} already exists; choose another --out, replace it with "
-                "--overwrite, or continue it with --resume"
-            )
+        refuse_existing(path, overwrite)
         if path.parent and not path.parent.exists():
             raise TrajectoryError(f"the folder {str(path.parent)!r} does not exist; create it first")
         f = _open(path, "w")
