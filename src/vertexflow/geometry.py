@@ -355,7 +355,8 @@ def compute_geometry(tissue, shape_tensor: str = "edge") -> Geometry:
 
 
 @njit(cache=True, error_model="numpy")
-def _polygons_kernel(positions, he_src, he_next, cell_he, edge_vec, centre, points, offsets):
+def _polygons_kernel(positions, he_src, he_next, cell_he, edge_vec, centre, points, offsets,
+                     order):
     k = 0
     for c in range(cell_he.shape[0]):
         offsets[c] = k
@@ -367,6 +368,7 @@ def _polygons_kernel(positions, he_src, he_next, cell_he, edge_vec, centre, poin
         while True:
             points[k, 0] = x
             points[k, 1] = y
+            order[k] = h
             x += edge_vec[h, 0]
             y += edge_vec[h, 1]
             k += 1
@@ -386,20 +388,24 @@ def _polygons_kernel(positions, he_src, he_next, cell_he, edge_vec, centre, poin
     offsets[cell_he.shape[0]] = k
 
 
-def cell_polygons(tissue, geom: Geometry | None = None) -> tuple[np.ndarray, np.ndarray]:
+def cell_polygons(tissue, geom: Geometry | None = None
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every cell as an unwrapped polygon whose vertex mean lies in the box.
 
-    Returns ``(points, offsets)``: cell c is ``points[offsets[c]:offsets[c + 1]]``
-    (counterclockwise, units sqrt(A0)).  Cells crossing the periodic boundary come out
-    whole, extending past the box edge (for drawing and export).
+    Returns ``(points, offsets, order)``: cell c is ``points[offsets[c]:offsets[c + 1]]``
+    (counterclockwise, units sqrt(A0)) and ``order[k]`` is the half-edge leaving point k.
+    Cells crossing the periodic boundary come out whole, extending past the box edge, so
+    differences of points of one cell are exact displacements (for drawing and for the
+    observables that compare vertices of a cell).
     """
     geom = compute_geometry(tissue) if geom is None else geom
     n_points = int(np.count_nonzero(tissue.he_cell >= 0))
     points = np.empty((n_points, 2))
     offsets = np.empty(tissue.n_cells + 1, dtype=np.int64)
+    order = np.empty(n_points, dtype=np.int64)
     _polygons_kernel(tissue.positions, tissue.he_src, tissue.he_next, tissue.cell_he,
-                     geom.edge_vec, geom.centre, points, offsets)
-    return points, offsets
+                     geom.edge_vec, geom.centre, points, offsets, order)
+    return points, offsets, order
 
 
 def as_tensors(q: np.ndarray) -> np.ndarray:

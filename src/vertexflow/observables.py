@@ -43,7 +43,7 @@ from numba import njit
 from .box import min_image
 from .errors import ParameterError
 from .validation import require_number
-from .geometry import Geometry, compute_geometry, elongation
+from .geometry import Geometry, cell_polygons, compute_geometry, elongation
 from .mesh import Tissue
 
 #: Distance below which two vertices belong to one cluster (supplement, Sec. on Z).
@@ -54,67 +54,33 @@ T1_WINDOW = 100.0
 
 # ====================================================================== kernels
 @njit(cache=True, error_model="numpy")
-def edge_midpoint_offsets_kernel(edge_vec, he_next, cell_he, out):
-    """Fill ``out[h]`` (H, 2), for every half-edge h of a cell, with the offset of the
-    midpoint of h from the vertex mean of its cell.
-
-    The cell polygon is unwrapped from its first vertex by summing its edge vectors (the
-    minimum images of :mod:`vertexflow.geometry`), so the offsets are exact for cells
-    crossing a periodic (or Lees-Edwards) boundary.  Rows of boundary half-edges (no
-    cell) are left untouched.
-    """
-    for c in range(cell_he.shape[0]):
-        h0 = cell_he[c]
-        ox = 0.0
-        oy = 0.0
-        mx = 0.0
-        my = 0.0
-        n = 0
-        h = h0
-        while True:
-            dx = edge_vec[h, 0]
-            dy = edge_vec[h, 1]
-            out[h, 0] = ox + 0.5 * dx
-            out[h, 1] = oy + 0.5 * dy
-            mx += ox
-            my += oy
-            ox += dx
-            oy += dy
-            n += 1
-            h = he_next[h]
-            if h == h0:
-                break
-        mx /= n
-        my /= n
-        h = h0
-        while True:
-            out[h, 0] -= mx
-            out[h, 1] -= my
-            h = he_next[h]
-            if h == h0:
-                break
-
-
-@njit(cache=True, error_model="numpy")
-def hexatic_kernel(edge_vec, he_cell, he_next, he_twin, cell_he, psi, n_bonds):
+def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, psi, n_bonds):
     """Fill ``psi`` (C,) complex128 with Psi_j and ``n_bonds`` (C,) int64 with N_j.
 
-    Every half-edge h of cell j whose twin belongs to a cell k (boundary half-edges with
+    ``points, offsets, order`` are the unwrapped cell polygons of
+    :func:`~vertexflow.geometry.cell_polygons` and ``centre`` the vertex means.  Every
+    half-edge h of cell j whose twin belongs to a cell k (boundary half-edges with
     ``he_cell == -1`` are skipped) is one bond j -> k, with the exact centre difference
 
         r_k - r_j = (mid(h) - r_j) - (mid(twin h) - r_k),
 
-    both offsets from :func:`edge_midpoint_offsets_kernel` (no minimum image of the centre
-    difference itself is taken).  ``Psi_j = (1/N_j) sum exp(6 i theta_jk)``; a cell without
-    any bond gets ``Psi_j = 0``.
+    mid(h) - r_j the offset of the edge midpoint from the cell's vertex mean within the
+    unwrapped polygon (no minimum image of the centre difference itself is taken).
+    ``Psi_j = (1/N_j) sum exp(6 i theta_jk)``; a cell without any bond gets ``Psi_j = 0``.
     """
-    n_cells = cell_he.shape[0]
-    mid = np.zeros((he_next.shape[0], 2))
-    edge_midpoint_offsets_kernel(edge_vec, he_next, cell_he, mid)
+    n_cells = offsets.shape[0] - 1
+    n_half = he_twin.shape[0]
+    mid = np.zeros((n_half, 2))
+    for c in range(n_cells):
+        for k in range(offsets[c], offsets[c + 1]):
+            k2 = k + 1 if k + 1 < offsets[c + 1] else offsets[c]
+            h = order[k]
+            mid[h, 0] = 0.5 * (points[k, 0] + points[k2, 0]) - centre[c, 0]
+            mid[h, 1] = 0.5 * (points[k, 1] + points[k2, 1]) - centre[c, 1]
     re = np.zeros(n_cells)
     im = np.zeros(n_cells)
     n_bonds[:] = 0
-    for h in range(he_next.shape[0]):
+    for h in range(n_half):
         t = he_twin[h]
         cj = he_cell[h]
         ck = he_cell[t]
@@ -151,44 +117,27 @@ def _find(parent, i):
 
 
 @njit(cache=True, error_model="numpy")
-def vertex_cluster_kernel(edge_vec, he_src, he_next, cell_he, threshold, labels):
+def vertex_cluster_kernel(points, offsets, order, he_src, threshold, labels):
     """Cluster vertices closer than ``threshold``; fill ``labels`` (V,); return the count.
 
     Candidate pairs are all pairs of vertices of a common cell, at their distance within
-    the cell polygon unwrapped from its first vertex (the minimum image for any cell
-    smaller than half the box); a pair closer than ``threshold`` (strictly) is joined by union-find, and the
-    clusters are the connected components.  Labels run 0..n_clusters-1 in order of each
-    cluster's lowest vertex index.
+    the unwrapped cell polygon (``points, offsets, order`` of
+    :func:`~vertexflow.geometry.cell_polygons`; the minimum image for any cell smaller
+    than half the box); a pair closer than ``threshold`` (strictly) is joined by
+    union-find, and the clusters are the connected components.  Labels run
+    0..n_clusters-1 in order of each cluster's lowest vertex index.
     """
     n_verts = labels.shape[0]
     parent = np.arange(n_verts)
     thr2 = threshold * threshold
-    verts = np.empty(he_src.shape[0], dtype=np.int64)
-    ox = np.empty(he_src.shape[0])
-    oy = np.empty(he_src.shape[0])
-    for c in range(cell_he.shape[0]):
-        h0 = cell_he[c]
-        k = 0
-        x = 0.0
-        y = 0.0
-        h = h0
-        while True:  # unwrap the cell once: pair displacements are then plain differences
-            verts[k] = he_src[h]
-            ox[k] = x
-            oy[k] = y
-            x += edge_vec[h, 0]
-            y += edge_vec[h, 1]
-            k += 1
-            h = he_next[h]
-            if h == h0:
-                break
-        for a in range(k):
-            for b in range(a + 1, k):
-                dx = ox[b] - ox[a]
-                dy = oy[b] - oy[a]
+    for c in range(offsets.shape[0] - 1):
+        for a in range(offsets[c], offsets[c + 1]):
+            for b in range(a + 1, offsets[c + 1]):
+                dx = points[b, 0] - points[a, 0]
+                dy = points[b, 1] - points[a, 1]
                 if dx * dx + dy * dy < thr2:
-                    ra = _find(parent, verts[a])
-                    rb = _find(parent, verts[b])
+                    ra = _find(parent, he_src[order[a]])
+                    rb = _find(parent, he_src[order[b]])
                     if ra < rb:
                         parent[rb] = ra
                     elif rb < ra:
@@ -304,8 +253,9 @@ def cell_hexatic(tissue, geom: Geometry | None = None) -> np.ndarray:
     geom = _geometry(tissue, geom)
     psi = np.empty(tissue.n_cells, dtype=np.complex128)
     n_bonds = np.empty(tissue.n_cells, dtype=np.int64)
-    hexatic_kernel(geom.edge_vec, tissue.he_cell, tissue.he_next, tissue.he_twin, tissue.cell_he,
-                   psi, n_bonds)
+    points, offsets, order = cell_polygons(tissue, geom)
+    hexatic_kernel(points, offsets, order, geom.centre, tissue.he_cell, tissue.he_twin, psi,
+                   n_bonds)
     return psi
 
 
@@ -427,8 +377,8 @@ def vertex_clusters(tissue, threshold: float = Z_THRESHOLD,
     threshold = require_number("threshold", threshold, minimum=0, strict=True)
     geom = _geometry(tissue, geom)
     labels = np.empty(tissue.n_verts, dtype=np.int64)
-    n_clusters = vertex_cluster_kernel(geom.edge_vec, tissue.he_src, tissue.he_next,
-                                       tissue.cell_he, threshold, labels)
+    points, offsets, order = cell_polygons(tissue, geom)
+    n_clusters = vertex_cluster_kernel(points, offsets, order, tissue.he_src, threshold, labels)
     coord = np.empty(n_clusters, dtype=np.int64)
     cluster_coordination_kernel(labels, n_clusters, tissue.he_src, tissue.he_tgt, tissue.he_twin,
                                 coord)

@@ -61,7 +61,7 @@ def tissue_polygons(tissue, geom=None) -> tuple[np.ndarray, np.ndarray, np.ndarr
     ``image_cell`` the cell of each copy.  Polygons with fewer than ``k_max`` sides repeat
     their last vertex (which draws the same and lets matplotlib take its fast path).
     """
-    points, offsets = cell_polygons(tissue, geom)
+    points, offsets, _ = cell_polygons(tissue, geom)
     sides = np.diff(offsets)
     k_max = int(sides.max())
     rank = np.arange(k_max)[None, :]
@@ -175,8 +175,7 @@ class TissueDrawing:
             theta = 0.5 * np.arctan2(geom.q_active[:, 1], geom.q_active[:, 0])
             half = 0.5 * q * np.sqrt(np.mean(geom.area))
             d = np.stack([half * np.cos(theta), half * np.sin(theta)], axis=1)
-            points, offsets = cell_polygons(tissue, geom)
-            centres = np.add.reduceat(points, offsets[:-1], axis=0) / np.diff(offsets)[:, None]
+            centres = geom.centre  # the polygons are placed around these
             self.bar_lines.set_segments(np.stack([centres - d, centres + d], axis=1))
         if self.rosettes:
             labels, coord = vertex_clusters(tissue, self.z_threshold, geom)

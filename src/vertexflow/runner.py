@@ -135,12 +135,18 @@ def shear_source(source=None, config: RunConfig | None = None, progress: bool = 
 
     ``source``: a trajectory file, whose last frame and parameters are used; otherwise
     ``config`` describes a new tissue, which is prepared stress-free and run for
-    ``config.steps`` steps first.
+    ``config.steps`` steps first.  The tissue must be periodic.
     """
     if source is not None:
         with open_trajectory(source) as traj:
-            return traj.frame(-1), RunConfig.from_dict(traj.params), traj.preparation
+            tissue, preparation = traj.frame(-1), traj.preparation
+            config = RunConfig.from_dict(traj.params)
+        if not tissue.box.periodic:
+            raise ParameterError("shearing needs a periodic box; a single free cell has none")
+        return tissue, config, preparation
     config = with_seed(config or RunConfig())
+    if config.init == "single":
+        raise ParameterError("shearing needs a periodic box; a single free cell has none")
     tissue, preparation = prepared_tissue(config, log)
     if config.steps:
         log(f"relaxing the new tissue for {config.steps} steps before shearing")
@@ -154,8 +160,6 @@ def run_step_shear(source=None, config: RunConfig | None = None, strain: float =
     """:func:`vertexflow.rheology.step_shear` from a file or new parameters; the stress
     time series goes to ``out`` (a trajectory) if given.  Time restarts at 0."""
     tissue, config, preparation = shear_source(source, config, progress, log)
-    if not tissue.box.periodic:
-        raise ParameterError("shearing needs a periodic box; a single free cell has none")
     sim = _simulation(tissue, config)
     protocol = {"kind": "shear_step", "strain": strain, "relax": relax, "window": window,
                 "source": None if source is None else str(source)}
@@ -173,8 +177,6 @@ def run_ramp(source=None, config: RunConfig | None = None, strain_step: float = 
     trajectory ``out`` with one record and one frame per strain step (so that
     :func:`resume_ramp` can continue it).  Time restarts at 0."""
     tissue, config, preparation = shear_source(source, config, progress, log)
-    if not tissue.box.periodic:
-        raise ParameterError("shearing needs a periodic box; a single free cell has none")
     relax_steps = max(1, int(round(relax / config.dt)))
     config = config.replace(record_every=relax_steps, frame_every=relax_steps,
                             steps=relax_steps * int(round(max_strain / strain_step)))
