@@ -17,6 +17,7 @@ import numpy as np
 from .config import INITS, RunConfig, load_toml
 from .errors import VertexflowError
 from .geometry import SHAPE_TENSORS
+from .topology import DEFAULT_T1_RULE, T1_RULES
 from .plotting import COLORS
 from .runner import (resume_activity_ramp, resume_ramp, resume_run, run_activity_ramp, run_ramp,
                      run_step_shear, start_run)
@@ -51,6 +52,8 @@ RUN_OPTIONS = (
     ("--record-every", "record_every", int, "record observables every N steps (default 100)"),
     ("--frame-every", "frame_every", int, "store a frame every N steps (default 1000)"),
     ("--t1-threshold", "t1_threshold", float, "T1 edge-length threshold Delta_T1 (default 0.01)"),
+    ("--t1-rule", "t1_rule", str,
+     f"T1 rule: {', '.join(T1_RULES)} (default {DEFAULT_T1_RULE}; see docs/rhombile.md)"),
     ("--t1-new-length", "t1_new_length", float, "length of a flipped edge (default 1.5 Delta_T1)"),
     ("--t1-window", "t1_window", float, "window tau of the T1 rate k_T1 (default 100)"),
     ("--z-threshold", "z_threshold", float, "vertex cluster distance for Z (default 0.01)"),

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from .errors import ParameterError
 from .geometry import SHAPE_TENSORS
+from .topology import DEFAULT_T1_RULE, T1_RULES
 from .validation import require_choice, require_integer, require_number
 
 INITS = ("hexagonal", "voronoi", "single")
@@ -29,7 +30,8 @@ class RunConfig:
     area_inertia; ``dt``: time step; ``steps``: total steps of the run;
     ``record_every``: observables and checkpoint every this many steps; ``frame_every``:
     stored frames every this many steps (a multiple of record_every);
-    ``t1_threshold``: Delta_T1 (0 disables T1s); ``t1_new_length``: length of a flipped
+    ``t1_threshold``: Delta_T1 (0 disables T1s); ``t1_rule``: the T1 rule
+    (fixed, double, lengthening or energy; see :mod:`vertexflow.topology`); ``t1_new_length``: length of a flipped
     edge (default 1.5 Delta_T1); ``t1_window``: window tau of k_T1; ``z_threshold``:
     vertex-cluster distance for Z; ``noise``: initial Gaussian vertex noise; ``seed``:
     random seed (None draws one, which is stored); ``prepare``: stress-free preparation
@@ -50,6 +52,7 @@ class RunConfig:
     record_every: int = 100
     frame_every: int = 1000
     t1_threshold: float = 0.01
+    t1_rule: str = DEFAULT_T1_RULE
     t1_new_length: float | None = None
     t1_window: float = 100.0
     z_threshold: float = 0.01
@@ -62,6 +65,7 @@ class RunConfig:
         if self.cells is None:  # 1000 cells, or the one cell of init = "single"
             object.__setattr__(self, "cells", 1 if self.init == "single" else 1000)
         require_choice("shape_tensor", self.shape_tensor, tuple(SHAPE_TENSORS))
+        require_choice("t1_rule", self.t1_rule, tuple(T1_RULES))
         require_integer("cells", self.cells, 1)
         require_integer("steps", self.steps, 0)
         require_integer("record_every", self.record_every, 1)

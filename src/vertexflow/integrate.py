@@ -4,8 +4,9 @@ One step from step s to s + 1 (main text Eq. 2, ``gamma dr_i/dt = F_i``):
 
 1. geometry at r(s): edge vectors, areas, perimeters, shape tensors;
    a cell with non-positive or non-finite area stops the run (status ``BAD_CELL``);
-2. T1 sweep, if any edge is shorter than Delta_T1: every eligible such edge is flipped
-   and logged with step s (then the geometry around the flipped edges is recomputed);
+2. T1 sweep, if any edge is shorter than Delta_T1: the T1 rule (``t1_rule``, a code of
+   :data:`vertexflow.topology.T1_RULES`) is applied to every eligible such edge, each
+   flip made is logged with step s, and the geometry around it is recomputed;
 3. forces ``F_i = -dE/dr_i + beta sum_J Q_J . dA_J/dr_i``;
 4. ``r(s + 1) = r(s) + (dt / gamma) F``; under a shear rate, the box strain and the
    vertices then move affinely by ``rate * dt`` (supplement Sec. I.C).
@@ -19,7 +20,7 @@ from __future__ import annotations
 from numba import njit
 
 from .forces import distribute_forces, model_cell_coefficients
-from .geometry import geometry_kernel, refresh_around
+from .geometry import geometry_kernel
 from .topology import t1_sweep
 
 #: Status codes returned by :func:`advance`.
@@ -28,7 +29,8 @@ OK, BAD_CELL, LOG_FULL = 0, 1, 2
 
 @njit(cache=True, error_model="numpy")
 def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges, box,
-            params, shape_code, dt_over_gamma, strain_step, n_steps, t1_threshold, t1_new_length,
+            params, shape_code, dt_over_gamma, strain_step, n_steps, t1_rule, t1_threshold,
+            t1_new_length,
             edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre,
             area_stress, tension, forces,
             log_edge, log_cells, log_xy, log_step, n_logged, first_step):
@@ -51,18 +53,15 @@ def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_
             return k, BAD_CELL, bad, n_logged
         if n_short > 0:
             n_before = n_logged
-            n_logged = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
-                                cell_he, edges, box, edge_len, t1_threshold, t1_new_length,
-                                log_edge, log_cells, log_xy, n_logged)
-            if n_logged > n_before:
-                for j in range(n_before, n_logged):
-                    log_step[j] = first_step + k
-                bad = refresh_around(positions, he_src, he_tgt, he_next, he_prev, he_twin,
-                                     he_cell, cell_he, box, shape_code, False,
-                                     log_edge[n_before:n_logged], edge_vec, edge_len, edge_inv,
-                                     area, perimeter, q_edge, q_active, centre)
-                if bad >= 0:
-                    return k, BAD_CELL, bad, n_logged
+            n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev,
+                                     he_twin, cell_he, edges, box, t1_rule, t1_threshold,
+                                     t1_new_length, params, shape_code, edge_vec, edge_len,
+                                     edge_inv, area, perimeter, q_edge, q_active, centre,
+                                     log_edge, log_cells, log_xy, n_logged)
+            for j in range(n_before, n_logged):
+                log_step[j] = first_step + k
+            if bad >= 0:
+                return k, BAD_CELL, bad, n_logged
         model_cell_coefficients(area, perimeter, q_active, params, area_stress, tension)
         distribute_forces(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_inv,
                           area_stress, tension, forces)

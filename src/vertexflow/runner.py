@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .builders import hexagonal, single_cell, voronoi
+from .builders import hexagonal, perturb, single_cell, voronoi
 from .config import RunConfig
 from .errors import ParameterError
 from .model import VertexModel
@@ -35,12 +35,13 @@ def model_from_config(config: RunConfig) -> VertexModel:
 
 
 def build_tissue(config: RunConfig):
-    """The initial tissue of ``config`` (its ``seed`` must be set)."""
+    """The initial tissue of ``config`` (its ``seed`` must be set), without vertex noise
+    (:func:`prepared_tissue` adds it after the preparation)."""
     if config.init == "hexagonal":
-        return hexagonal(config.cells, noise=config.noise, seed=config.seed)
+        return hexagonal(config.cells, noise=0.0, seed=config.seed)
     if config.init == "voronoi":
-        return voronoi(config.cells, noise=config.noise, seed=config.seed)
-    return single_cell(noise=config.noise, seed=config.seed)
+        return voronoi(config.cells, noise=0.0, seed=config.seed)
+    return single_cell(noise=0.0, seed=config.seed)
 
 
 def with_seed(config: RunConfig) -> RunConfig:
@@ -52,23 +53,28 @@ def with_seed(config: RunConfig) -> RunConfig:
 
 def _simulation(tissue, config: RunConfig, step: int = 0, t1_counter=None) -> Simulation:
     return Simulation(tissue, model_from_config(config), dt=config.dt, gamma=config.gamma,
-                      t1_threshold=config.t1_threshold, t1_new_length=config.t1_new_length,
+                      t1_threshold=config.t1_threshold, t1_rule=config.t1_rule,
+                      t1_new_length=config.t1_new_length,
                       record_every=config.record_every, t1_window=config.t1_window,
                       z_threshold=config.z_threshold, step=step, t1_counter=t1_counter)
 
 
 def prepared_tissue(config: RunConfig, log=print):
-    """The initial tissue of ``config`` (seed set), prepared stress-free if it is periodic
-    and ``config.prepare``; returns ``(tissue, preparation report as a dict)``."""
+    """The initial tissue of ``config`` (seed set): built without noise, prepared
+    stress-free if it is periodic and ``config.prepare``, then perturbed by the vertex
+    noise (supplement Sec. I.A: the noise is applied at t = 0, after the preparation);
+    returns ``(tissue, preparation report as a dict)``."""
     tissue = build_tissue(config)
-    if not (config.prepare and tissue.box.periodic):
-        return tissue, {}
-    report = prepare_stress_free(tissue, model_from_config(config), dt=config.dt,
-                                 t1_threshold=config.t1_threshold)
-    log(f"stress-free preparation: {report.rounds} round(s), scale factors "
-        f"{', '.join(f'{s:.4f}' for s in report.scale_factors)}, max |sigma| = "
-        f"{np.abs(report.stress).max():.2e}")
-    return tissue, report.to_dict()
+    report = {}
+    if config.prepare and tissue.box.periodic:
+        prep = prepare_stress_free(tissue, model_from_config(config), dt=config.dt,
+                                   t1_threshold=config.t1_threshold)
+        log(f"stress-free preparation: {prep.rounds} round(s), scale factors "
+            f"{', '.join(f'{s:.4f}' for s in prep.scale_factors)}, max |sigma| = "
+            f"{np.abs(prep.stress).max():.2e}")
+        report = prep.to_dict()
+    perturb(tissue, config.noise, config.seed)
+    return tissue, report
 
 
 def _resumed(path, steps: int | None = None, kind: str | None = None):

@@ -19,6 +19,7 @@ from .geometry import Geometry, elongation, fill_geometry
 from .model import VertexModel
 from .observables import T1RateCounter, coordination, psi6
 from .stress import cell_stress_kernel
+from .topology import DEFAULT_T1_RULE, t1_rule_code
 from .validation import require_integer, require_number
 
 #: Largest accepted ``dt K_A A0 / gamma``.  Explicit Euler inverts cells of a random
@@ -78,9 +79,13 @@ class Simulation:
     gamma : float
         Vertex friction coefficient (default 1).
     t1_threshold : float
-        Delta_T1: edges shorter than this are flipped (0 disables T1s). Default 0.01.
+        Delta_T1: edges shorter than this are candidates for a T1 (0 disables T1s).
+        Default 0.01.
+    t1_rule : str
+        Which candidates are flipped and how (:data:`vertexflow.topology.T1_RULES`):
+        ``fixed``, ``double``, ``lengthening`` or ``energy``.
     t1_new_length : float or None
-        Length of a flipped edge; default ``1.5 * t1_threshold``.
+        Length of a flipped edge (all rules but ``double``); default ``1.5 * t1_threshold``.
     record_every : int
         Observables are measured every this many steps (and at the start).
     t1_window : float
@@ -94,7 +99,8 @@ class Simulation:
     """
 
     def __init__(self, tissue, model: VertexModel, *, dt: float = 0.01, gamma: float = 1.0,
-                 t1_threshold: float = 0.01, t1_new_length: float | None = None,
+                 t1_threshold: float = 0.01, t1_rule: str = DEFAULT_T1_RULE,
+                 t1_new_length: float | None = None,
                  record_every: int = 100, t1_window: float = 100.0, z_threshold: float = 0.01,
                  step: int = 0, t1_counter: T1RateCounter | None = None):
         if not isinstance(model, VertexModel):
@@ -108,6 +114,8 @@ class Simulation:
                 f"of about 0.4; use dt <= {limit:g} (the paper uses 0.01)"
             )
         self.t1_threshold = require_number("t1_threshold", t1_threshold, minimum=0)
+        self._t1_code = t1_rule_code(t1_rule)
+        self.t1_rule = t1_rule
         self.t1_new_length = (1.5 * self.t1_threshold if t1_new_length is None
                               else require_number("t1_new_length", t1_new_length, minimum=0, strict=True))
         if self.t1_threshold > 0 and self.t1_new_length <= self.t1_threshold:
@@ -201,7 +209,7 @@ class Simulation:
                 done, status, cell, n_logged = integrate.advance(
                     t.positions, t.he_src, t.he_tgt, t.he_cell, t.he_next, t.he_prev, t.he_twin,
                     t.cell_he, t.edges, box, params, self.model.shape_code, self.dt / self.gamma,
-                    strain_step, chunk, self.t1_threshold, self.t1_new_length, g.edge_vec, g.edge_len,
+                    strain_step, chunk, self._t1_code, self.t1_threshold, self.t1_new_length, g.edge_vec, g.edge_len,
                     g.edge_inv, g.area,
                     g.perimeter, g.q_edge, g.q_active, g.centre, self._area_stress,
                     self._tension, self._forces, self._log_edge, self._log_cells, self._log_xy,

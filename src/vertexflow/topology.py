@@ -19,6 +19,33 @@ A flip is made only when both end vertices are 3-fold, all four cells exist (no 
 boundary at the edge) and are distinct, and C1 and C2 keep at least 3 sides.  Edges at
 many-fold vertices are never flipped, so many-fold vertices of an input mesh (e.g. the
 6-fold vertices of the rhombile tiling, supplement Sec. III.C) persist.
+
+The paper gives the threshold (Delta_T1 = 0.01) but neither the new edge length nor any
+acceptance rule (supplement Sec. I.A cites Fletcher 2014, Bi 2015 and Lin 2018, whose
+codes differ).  :data:`T1_RULES` names the rules implemented here (docs/rhombile.md
+compares them on the paper's Fig. 1):
+
+``fixed``
+    every eligible short edge is flipped and given the length ``new_length``
+    (1.5 Delta_T1 by default), as in Chaste (Fletcher et al. 2014: new length = the
+    rearrangement ratio times the threshold).
+``double``
+    every eligible short edge is flipped and given twice its old length, as cellGPU's
+    vertex models do (the edge is rotated about its midpoint and scaled by 2).
+``lengthening``
+    the flip of ``fixed`` is tried and kept only if the new edge then lengthens,
+    ``d l/dt = (F_b - F_a) . (r_b - r_a) / (gamma l) > 0`` under the forces of the
+    flipped configuration (activity included) and no cell is inverted; otherwise the
+    mesh is restored exactly and the short edge stays.  A flip is therefore never
+    followed by its own reversal, and edges that shrink in both orientations persist
+    as many-fold vertex clusters (rosettes).
+``energy``
+    the flip of ``fixed`` is kept only if it lowers the vertex-model energy of the four
+    cells (the passive energy; the active stress has no energy).
+
+The new edge is placed perpendicular to the old one through its midpoint, with vertex a
+on the side of C1 (judged from the neighbouring vertices, so that an edge that has
+shrunk through zero length under a rejecting rule is still flipped the right way round).
 """
 
 from __future__ import annotations
@@ -27,9 +54,28 @@ import numpy as np
 from numba import njit
 
 from .box import min_image, wrap
+from .errors import ParameterError
+from .forces import A0, BETA, K_A, K_P, P0
+from .geometry import refresh_around
 
 #: Columns of the flip log kept by the kernels: half-edge, four cells, midpoint x, y.
 LOG_CELLS = 4
+
+#: The T1 rules (see the module docstring) and the integer codes the kernels use.
+T1_RULES = {"fixed": 0, "double": 1, "lengthening": 2, "energy": 3}
+FIXED, DOUBLE, LENGTHENING, ENERGY = range(4)
+#: The rule of a run that names none (the choice is argued in docs/rhombile.md).
+DEFAULT_T1_RULE = "fixed"
+
+
+def t1_rule_code(name: str) -> int:
+    """The kernel code of the T1 rule ``name``; a clear error for an unknown name."""
+    try:
+        return T1_RULES[name]
+    except KeyError:
+        raise ParameterError(
+            f"unknown T1 rule {name!r}; valid ones are {', '.join(T1_RULES)}"
+        ) from None
 
 
 @njit(cache=True, error_model="numpy")
@@ -116,17 +162,34 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     w = he_twin[p2]  # b -> w, in C4
     c3 = he_cell[v]
     c4 = he_cell[s]
-    # geometry: rotate the edge about its midpoint
+    # geometry: rotate the edge about its midpoint, vertex a towards C1
     dx, dy = min_image(positions[b, 0] - positions[a, 0], positions[b, 1] - positions[a, 1], box)
     mx = positions[a, 0] + 0.5 * dx
     my = positions[a, 1] + 0.5 * dy
+    # side of C1 from the neighbours: (x + z) - (y + w), relative to the midpoint
+    sx = 0.0
+    sy = 0.0
+    for k in range(4):
+        g = p1 if k == 0 else (n1 if k == 1 else (p2 if k == 2 else n2))
+        far = he_src[g] if k == 0 or k == 2 else he_tgt[g]
+        ox, oy = min_image(positions[far, 0] - mx, positions[far, 1] - my, box)
+        if k < 2:
+            sx += ox
+            sy += oy
+        else:
+            sx -= ox
+            sy -= oy
     length = np.sqrt(dx * dx + dy * dy)
     if length > 0.0:
         px = -dy / length
         py = dx / length
+        if px * sx + py * sy < 0.0:  # the edge has turned through zero length
+            px = -px
+            py = -py
     else:
-        px = 0.0
-        py = 1.0
+        norm = np.sqrt(sx * sx + sy * sy)
+        px = sx / norm
+        py = sy / norm
     half = 0.5 * new_length
     positions[a, 0], positions[a, 1] = wrap(mx + half * px, my + half * py, box)
     positions[b, 0], positions[b, 1] = wrap(mx - half * px, my - half * py, box)
@@ -161,18 +224,134 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     return mx, my
 
 
+#: Half-edges whose connectivity a flip of ``h`` changes (see :func:`_local_half_edges`).
+N_LOCAL = 10
+
+
+@njit(cache=True, error_model="numpy")
+def _local_half_edges(he_next, he_prev, he_twin, h, out):
+    """Fill ``out`` (N_LOCAL,) with every half-edge whose src, tgt, cell, next or prev a
+    flip of ``h`` may change: h, its twin, their neighbours in C1 and C2 and the twins
+    of those."""
+    t = he_twin[h]
+    out[0] = h
+    out[1] = t
+    out[2] = he_prev[h]
+    out[3] = he_next[h]
+    out[4] = he_prev[t]
+    out[5] = he_next[t]
+    out[6] = he_twin[out[2]]
+    out[7] = he_twin[out[3]]
+    out[8] = he_twin[out[4]]
+    out[9] = he_twin[out[5]]
+
+
+@njit(cache=True, error_model="numpy")
+def _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
+          saved_he, saved_cell, saved_pos):
+    """Copy the mesh entries a flip changes, so that :func:`_restore` undoes it exactly."""
+    for k in range(N_LOCAL):
+        g = local[k]
+        saved_he[k, 0] = he_src[g]
+        saved_he[k, 1] = he_tgt[g]
+        saved_he[k, 2] = he_cell[g]
+        saved_he[k, 3] = he_next[g]
+        saved_he[k, 4] = he_prev[g]
+    for k in range(4):
+        saved_cell[k] = cell_he[cells[k]]
+    for k in range(2):
+        v = he_src[local[k]]
+        saved_pos[k, 0] = positions[v, 0]
+        saved_pos[k, 1] = positions[v, 1]
+
+
+@njit(cache=True, error_model="numpy")
+def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
+             saved_he, saved_cell, saved_pos):
+    for k in range(N_LOCAL):
+        g = local[k]
+        he_src[g] = saved_he[k, 0]
+        he_tgt[g] = saved_he[k, 1]
+        he_cell[g] = saved_he[k, 2]
+        he_next[g] = saved_he[k, 3]
+        he_prev[g] = saved_he[k, 4]
+    for k in range(4):
+        cell_he[cells[k]] = saved_cell[k]
+    for k in range(2):
+        v = he_src[local[k]]
+        positions[v, 0] = saved_pos[k, 0]
+        positions[v, 1] = saved_pos[k, 1]
+
+
+@njit(cache=True, error_model="numpy")
+def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter, q_active,
+                  params, g0):
+    """Force on the source vertex of half-edge ``g0`` (the rule of
+    :func:`~vertexflow.forces.distribute_forces`, summed over the edges leaving it)."""
+    fx = 0.0
+    fy = 0.0
+    g = g0
+    while True:
+        sxx = 0.0
+        sxy = 0.0
+        syy = 0.0
+        tt = 0.0
+        for side in range(2):
+            c = he_cell[g] if side == 0 else he_cell[he_twin[g]]
+            if c < 0:
+                continue
+            sign = 1.0 if side == 0 else -1.0
+            pressure = params[K_A] * (area[c] - params[A0])
+            sxx += sign * (pressure - params[BETA] * q_active[c, 0])
+            sxy += sign * (-params[BETA] * q_active[c, 1])
+            syy += sign * (pressure + params[BETA] * q_active[c, 0])
+            tt += params[K_P] * (perimeter[c] - params[P0])
+        ex = edge_vec[g, 0]
+        ey = edge_vec[g, 1]
+        fx += -0.5 * (sxx * ey - sxy * ex) + tt * ex * edge_inv[g]
+        fy += -0.5 * (sxy * ey - syy * ex) + tt * ey * edge_inv[g]
+        g = he_twin[he_prev[g]]
+        if g == g0:
+            break
+    return fx, fy
+
+
+@njit(cache=True, error_model="numpy")
+def _local_energy(area, perimeter, params, cells):
+    e = 0.0
+    for k in range(4):
+        c = cells[k]
+        e += 0.5 * params[K_A] * (area[c] - params[A0]) ** 2
+        e += 0.5 * params[K_P] * (perimeter[c] - params[P0]) ** 2
+    return e
+
+
 @njit(cache=True, error_model="numpy")
 def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges, box,
-             edge_len, threshold, new_length, log_edge, log_cells, log_xy, n_logged):
-    """Flip every eligible edge shorter than ``threshold``; append each flip to the log.
+             rule, threshold, new_length, params, shape_code,
+             edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre,
+             log_edge, log_cells, log_xy, n_logged):
+    """Apply the T1 ``rule`` (a code of :data:`T1_RULES`) to every eligible edge shorter
+    than ``threshold``; append each flip made to the log.
 
-    ``edges`` lists one half-edge per edge (``Tissue.edges``).
-    ``edge_len`` holds the lengths at the start of the sweep; a candidate's length is
-    recomputed before it is flipped, since earlier flips of the sweep may have moved its
-    vertices.  The log arrays are filled from index ``n_logged`` while there is room.
-    Returns the new number of logged flips.
+    ``edges`` lists one half-edge per edge (``Tissue.edges``).  ``edge_len`` and the
+    other geometry arrays hold the geometry at the start of the sweep; the geometry
+    around every flip (and every tried and undone flip) is brought up to date at once,
+    so that the arrays describe the mesh at the end of the sweep and later candidates see
+    the moved vertices.  ``params`` and ``shape_code`` are the model's (forces and energy
+    of the rules that test a flip).  The log arrays are filled from index ``n_logged``
+    while there is room.  Returns ``(n_logged, bad)``: the new number of logged flips and
+    a cell left inverted by a flip of an unconditional rule (or -1).
     """
     capacity = log_edge.shape[0]
+    local = np.empty(N_LOCAL, dtype=np.int64)
+    cells = np.empty(4, dtype=np.int64)
+    saved_he = np.empty((N_LOCAL, 5), dtype=np.int64)
+    saved_cell = np.empty(4, dtype=np.int64)
+    saved_pos = np.empty((2, 2))
+    one = np.empty(1, dtype=np.int64)
+    thr2 = threshold * threshold
+    bad = -1
     for k in range(edges.shape[0]):
         if n_logged >= capacity:
             break
@@ -182,13 +361,51 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         a = he_src[h]
         b = he_tgt[h]
         dx, dy = min_image(positions[b, 0] - positions[a, 0], positions[b, 1] - positions[a, 1], box)
-        if dx * dx + dy * dy >= threshold * threshold:
+        length2 = dx * dx + dy * dy
+        if length2 >= thr2:
             continue
         if not can_flip(he_cell, he_next, he_prev, he_twin, h):
             continue
         c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
+        cells[0] = c1
+        cells[1] = c2
+        cells[2] = c3
+        cells[3] = c4
+        tested = rule == LENGTHENING or rule == ENERGY
+        length = new_length
+        if rule == DOUBLE:
+            length = 2.0 * np.sqrt(length2)
+        e_before = 0.0
+        if tested:
+            _local_half_edges(he_next, he_prev, he_twin, h, local)
+            _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
+                  saved_he, saved_cell, saved_pos)
+            e_before = _local_energy(area, perimeter, params, cells)
         mx, my = flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
-                           cell_he, box, h, new_length)
+                           cell_he, box, h, length)
+        one[0] = h
+        flip_bad = refresh_around(positions, he_src, he_tgt, he_next, he_prev, he_twin, he_cell,
+                                  cell_he, box, shape_code, False, one, edge_vec, edge_len,
+                                  edge_inv, area, perimeter, q_edge, q_active, centre)
+        if tested:
+            keep = flip_bad < 0
+            if keep and rule == LENGTHENING:
+                fax, fay = _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area,
+                                         perimeter, q_active, params, h)
+                fbx, fby = _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area,
+                                         perimeter, q_active, params, he_twin[h])
+                keep = (fbx - fax) * edge_vec[h, 0] + (fby - fay) * edge_vec[h, 1] > 0.0
+            elif keep:
+                keep = _local_energy(area, perimeter, params, cells) < e_before
+            if not keep:
+                _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local,
+                         cells, saved_he, saved_cell, saved_pos)
+                refresh_around(positions, he_src, he_tgt, he_next, he_prev, he_twin, he_cell,
+                               cell_he, box, shape_code, False, one, edge_vec, edge_len,
+                               edge_inv, area, perimeter, q_edge, q_active, centre)
+                continue
+        elif flip_bad >= 0 and bad < 0:
+            bad = flip_bad
         log_edge[n_logged] = h
         log_cells[n_logged, 0] = c1
         log_cells[n_logged, 1] = c2
@@ -197,7 +414,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         log_xy[n_logged, 0] = mx
         log_xy[n_logged, 1] = my
         n_logged += 1
-    return n_logged
+    return n_logged, bad
 
 
 def _arrays(tissue):
