@@ -8,7 +8,7 @@ stresses": a periodic 2D vertex model in which every cell exerts the active stre
 from importlib.metadata import PackageNotFoundError, version as _version
 
 from .box import Box
-from .builders import from_arrays, hexagonal, single_cell, voronoi
+from .builders import from_arrays, hexagonal, perturb, rhombile, single_cell, voronoi
 from .errors import MeshError, ParameterError, SimulationError, TrajectoryError, VertexflowError
 from .geometry import (
     SHAPE_TENSORS,
@@ -38,7 +38,7 @@ except PackageNotFoundError:  # running from a source tree without installation
 
 __all__ = [
     "Box", "Tissue", "VertexModel", "Simulation", "RunConfig",
-    "hexagonal", "voronoi", "single_cell", "from_arrays",
+    "hexagonal", "voronoi", "single_cell", "rhombile", "from_arrays", "perturb",
     "cell_areas", "cell_perimeters", "cell_centres", "shape_tensors", "elongation",
     "compute_geometry", "SHAPE_TENSORS", "forces_from_cell_stress", "cell_stress",
     "tissue_stress", "psi6", "cell_hexatic", "coordination", "vertex_clusters", "g6",

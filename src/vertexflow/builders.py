@@ -108,6 +108,39 @@ def hexagonal(n_cells: int | None = 1000, shape: tuple[int, int] | None = None,
     return Tissue.from_polygons(_wrapped(positions, box), cells, box)
 
 
+def rhombile(shape: tuple[int, int] = (18, 18), noise: float = 0.0, seed=None) -> Tissue:
+    """A perfect periodic rhombile (calisson) tiling of unit-area 60-degree rhombi.
+
+    Each hexagon of a ``shape = (nx, ny)`` honeycomb (``ny`` even) is cut into three
+    rhombi by joining its centre to every other corner, so the tissue has
+    ``3 nx ny`` cells, 3-fold vertices (the hexagon centres and the other corners) and
+    genuine 6-fold vertices (the joined corners): the rhombile crystal of the
+    supplement, "Stability of a perfect rhombile pattern".  Its mean cluster
+    coordination is Z = 4 and each rhombus has q = 1/2 (edge shape tensor).  The T1
+    rules never flip an edge at a many-fold vertex, so the 6-fold vertices persist.
+    """
+    honeycomb = hexagonal(shape=shape, noise=0.0)
+    scale = np.sqrt(3.0)  # hexagons of area 3 make rhombi of area 1
+    box = honeycomb.box.scaled(scale)
+    positions = [honeycomb.positions * scale]
+    cells = []
+    n_verts = honeycomb.n_verts
+    for c in range(honeycomb.n_cells):
+        corners = honeycomb.cell_vertices(c)
+        polygon = honeycomb.cell_polygon(c) * scale
+        centre = polygon.mean(axis=0)
+        angle = np.degrees(np.arctan2(*(polygon - centre)[:, ::-1].T))
+        first = int(np.argmin(np.abs(((angle - 90.0 + 180.0) % 360.0) - 180.0)))  # the top corner
+        k = [corners[(first + j) % 6] for j in range(6)]
+        positions.append(centre[None, :])
+        m = n_verts + c
+        cells += [[m, k[0], k[1], k[2]], [m, k[2], k[3], k[4]], [m, k[4], k[5], k[0]]]
+    positions = np.vstack(positions)
+    if noise := require_number("noise", noise, minimum=0):
+        positions = positions + _rng(seed).normal(0.0, noise, positions.shape)
+    return Tissue.from_polygons(_wrapped(positions, box), cells, box)
+
+
 def voronoi(n_cells: int = 1000, noise: float = 0.01, seed=None, aspect: float = 1.0) -> Tissue:
     """Random periodic Voronoi tessellation of ``n_cells`` uniform seeds (supplement Sec. I.A).
 

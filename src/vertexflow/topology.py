@@ -442,6 +442,37 @@ def t1_flip(tissue, half_edge: int, new_length: float) -> tuple[int, int, int, i
     return tuple(int(c) for c in cells)
 
 
+def apply_t1_rule(tissue, model, rule: str = DEFAULT_T1_RULE, threshold: float = 0.01,
+                  new_length: float | None = None, edges=None) -> np.ndarray:
+    """One T1 sweep of ``rule`` over ``tissue`` in place, as a time step makes it.
+
+    Every eligible edge shorter than ``threshold`` among ``edges`` (half-edges, default
+    ``tissue.edges``), in their order, is treated by ``rule`` (see the module docstring)
+    under ``model`` (a :class:`~vertexflow.VertexModel`: forces and energy of the rules
+    that test a flip).  ``new_length`` defaults to ``1.5 * threshold``.  Returns the
+    cells (C1, C2, C3, C4) of the flips made, shape (n_flips, 4).
+    """
+    code = t1_rule_code(rule)
+    if not threshold >= 0:
+        raise ParameterError(f"threshold = {threshold!r}; expected a length >= 0")
+    new_length = 1.5 * threshold if new_length is None else float(new_length)
+    if not new_length > 0:
+        raise ParameterError(f"new_length = {new_length!r}; expected a positive length")
+    edges = tissue.edges if edges is None else np.asarray(edges, dtype=np.int64)
+    if edges.ndim != 1 or (edges.size and not (0 <= edges.min() and edges.max() < tissue.n_half_edges)):
+        raise ParameterError(f"edges must be half-edge indices in 0..{tissue.n_half_edges - 1}")
+    geom = model.geometry(tissue)
+    capacity = max(1, edges.size)
+    log_edge = np.zeros(capacity, dtype=np.int64)
+    log_cells = np.zeros((capacity, LOG_CELLS), dtype=np.int64)
+    log_xy = np.zeros((capacity, 2))
+    n, _ = t1_sweep(*_arrays(tissue), edges, tissue.box.params, code, float(threshold), new_length,
+                    model.params, model.shape_code, geom.edge_vec, geom.edge_len, geom.edge_inv,
+                    geom.area, geom.perimeter, geom.q_edge, geom.q_active, geom.centre,
+                    log_edge, log_cells, log_xy, 0)
+    return log_cells[:n].copy()
+
+
 def flippable_edges(tissue) -> np.ndarray:
     """Half-edges ``h < twin[h]`` whose edge may be flipped."""
     out = [h for h in range(tissue.n_half_edges)

@@ -1,0 +1,181 @@
+"""The rhombile regime (Fig. 1b-d of the paper) under each T1 rule, and a rhombile-crystal control.
+
+For every T1 rule (``--rules``) and activity beta (``--betas``), a hexagonal tissue of
+``--cells`` cells at P0 = 1 (the paper's defaults otherwise) is prepared stress-free,
+perturbed by the 0.01 vertex noise and run for ``--steps`` steps, exactly as
+``vertexflow run --t1-rule RULE --beta B --seed S`` does.  Observables are recorded every
+``--record-every`` steps; the table gives their means over the last ``--average`` steps
+(the steady state) and the values of the last record.  The control (``--control``) builds
+a perfect rhombile crystal (3-fold and genuine 6-fold vertices, ``vertexflow.rhombile``),
+prepares it stress-free, perturbs it by the same noise and runs it at the same betas.
+
+Usage::
+
+    python examples/rhombile_study.py --out study            # every rule, 13 betas, N = 1000
+    python examples/rhombile_study.py --rules lengthening --betas 0.25 0.3 0.4
+
+Writes into ``--out``: ``study.csv`` (one row per point, appended as points finish, so
+that a killed study resumes where it stopped), ``series_<rule>_<beta>.npz`` (time
+series and the final tissue of each point), ``study.png`` (q, psi6, Z and k_T1 against
+beta, one curve per rule, like Fig. 1c-d) and ``snapshot_<rule>_<beta>.png`` (the final
+tissue at ``--snapshot-beta`` with the vertices of many-fold clusters in red).  The
+numbers are discussed in docs/rhombile.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+SERIES = ("q", "psi6", "Z", "k_T1")
+COLUMNS = ("rule", "beta", "cells", "steps", "seed", *[f"{k}_mean" for k in SERIES],
+           *[f"{k}_last" for k in SERIES], "flips", "flips_per_step", "seconds")
+DEFAULT_BETAS = (0.20, 0.22, 0.24, 0.26, 0.28, 0.30, 0.32, 0.34, 0.36, 0.38, 0.40, 0.45, 0.50)
+
+
+def run_point(rule: str, beta: float, cells: int, steps: int, seed: int, record_every: int,
+              average: int, out: str, snapshot: bool) -> dict:
+    """One (rule, beta) point: the run of ``vertexflow run``; returns its table row."""
+    import vertexflow as vf
+    from vertexflow.builders import perturb
+    from vertexflow.runner import model_from_config, prepared_tissue
+
+    start = time.perf_counter()
+    if rule == "crystal":  # the control: a perfect rhombile crystal, the default T1 rule
+        config = vf.RunConfig(beta=beta, seed=seed, steps=steps, record_every=record_every)
+        tissue = vf.rhombile(_crystal_shape(cells))
+        vf.prepare_stress_free(tissue, model_from_config(config))
+        perturb(tissue, config.noise, seed)
+    else:
+        config = vf.RunConfig(cells=cells, beta=beta, t1_rule=rule, seed=seed, steps=steps,
+                              record_every=record_every)
+        tissue, _ = prepared_tissue(config, log=lambda *_: None)
+    sim = vf.Simulation(tissue, model_from_config(config), dt=config.dt,
+                        t1_threshold=config.t1_threshold, t1_rule=config.t1_rule,
+                        record_every=record_every, z_threshold=config.z_threshold)
+    records = []
+    for _ in range(steps // record_every):
+        records.append(sim.run(record_every))
+    series = {k: np.array([r[k] for r in records]) for k in (*SERIES, "time", "n_T1")}
+    tail = series["time"] >= series["time"][-1] - average * config.dt
+    name = f"{rule}_{beta:.3f}"
+    np.savez_compressed(Path(out) / f"series_{name}.npz", **series, positions=tissue.positions,
+                        halfedges=np.stack([tissue.he_src, tissue.he_tgt, tissue.he_cell,
+                                            tissue.he_next, tissue.he_twin], 1),
+                        box=tissue.box.params[:3])
+    if snapshot:
+        draw_snapshot(tissue, Path(out) / f"snapshot_{name}.png", f"{rule}, beta = {beta:g}")
+    flips = int(series["n_T1"][-1])
+    return {"rule": rule, "beta": beta, "cells": tissue.n_cells, "steps": steps, "seed": seed,
+            **{f"{k}_mean": float(series[k][tail].mean()) for k in SERIES},
+            **{f"{k}_last": float(series[k][-1]) for k in SERIES},
+            "flips": flips, "flips_per_step": flips / steps,
+            "seconds": round(time.perf_counter() - start, 1)}
+
+
+def _crystal_shape(cells: int) -> tuple[int, int]:
+    """Honeycomb shape (nx, ny even) whose rhombile tiling has about ``cells`` cells."""
+    n = max(2, int(round(np.sqrt(cells / 3.0))))
+    return n, n + n % 2
+
+
+def load_table(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    with path.open() as fh:
+        rows = list(csv.DictReader(fh))
+    for row in rows:
+        for key in row:
+            if key != "rule":
+                row[key] = float(row[key])
+    return rows
+
+
+def plot(rows: list[dict], path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9, 6.5), layout="constrained")
+    axes = fig.subplots(2, 2, sharex=True).ravel()
+    labels = {"q": "elongation q", "psi6": "hexatic order psi6", "Z": "coordination Z",
+              "k_T1": "T1 rate k_T1 (non-repeated)"}
+    for rule in sorted({r["rule"] for r in rows}):
+        sub = sorted((r for r in rows if r["rule"] == rule), key=lambda r: r["beta"])
+        beta = [r["beta"] for r in sub]
+        for ax, key in zip(axes, SERIES):
+            ax.plot(beta, [r[f"{key}_mean"] for r in sub], "o-", ms=3, label=rule)
+    for ax, key in zip(axes, SERIES):
+        ax.set_ylabel(labels[key])
+        for b in (0.20, 0.24, 0.37):  # the paper's beta_1, beta_2, beta_3
+            ax.axvline(b, color="0.8", lw=0.8, zorder=0)
+    axes[3].set_yscale("symlog", linthresh=1e-4)
+    for ax in axes[2:]:
+        ax.set_xlabel("activity beta")
+    axes[0].legend(fontsize=8)
+    fig.suptitle("hexagonal start, P0 = 1, grey lines: the paper's beta_1, beta_2, beta_3", fontsize=9)
+    fig.savefig(path, dpi=70)
+
+
+def draw_snapshot(tissue, path: Path, title: str) -> None:
+    """The tissue with orientation bars and the vertices of many-fold clusters in red."""
+    from matplotlib.figure import Figure
+    from vertexflow.plotting import draw_tissue
+
+    fig = Figure(figsize=(5, 5), layout="constrained")
+    draw_tissue(tissue, ax=fig.add_subplot(), bars=True, colorbar=False, title=title)
+    fig.savefig(path, dpi=60)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rules", nargs="+",
+                        default=["fixed", "double", "lengthening", "energy", "crystal"],
+                        help="T1 rules to compare; 'crystal' is the rhombile-crystal control")
+    parser.add_argument("--betas", type=float, nargs="+", default=list(DEFAULT_BETAS))
+    parser.add_argument("--cells", type=int, default=1000)
+    parser.add_argument("--steps", type=int, default=100_000)
+    parser.add_argument("--record-every", type=int, default=1000)
+    parser.add_argument("--average", type=int, default=20_000,
+                        help="steps at the end over which the table averages (default 20000)")
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--snapshot-beta", type=float, default=0.30)
+    parser.add_argument("--workers", type=int, default=os.cpu_count())
+    parser.add_argument("--out", default="rhombile_study")
+    args = parser.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    table = out / "study.csv"
+    rows = load_table(table)
+    done = {(r["rule"], round(r["beta"], 6)) for r in rows}
+    todo = [(rule, beta) for rule in args.rules for beta in args.betas
+            if (rule, round(beta, 6)) not in done]
+    todo.sort(key=lambda p: -p[1])  # the slow, flowing points first
+    new_file = not table.exists()
+    with table.open("a", newline="") as fh, ProcessPoolExecutor(args.workers) as pool:
+        writer = csv.DictWriter(fh, fieldnames=COLUMNS)
+        if new_file:
+            writer.writeheader()
+            fh.flush()
+        futures = {pool.submit(run_point, rule, beta, args.cells, args.steps, args.seed,
+                               args.record_every, args.average, str(out),
+                               abs(beta - args.snapshot_beta) < 1e-9): (rule, beta)
+                   for rule, beta in todo}
+        for k, future in enumerate(as_completed(futures), 1):
+            row = future.result()
+            writer.writerow(row)
+            fh.flush()
+            rows.append(row)
+            print(f"[{k}/{len(todo)}] {row['rule']:12s} beta={row['beta']:.3f}  "
+                  + "  ".join(f"{s}={row[f'{s}_mean']:.4g}" for s in SERIES)
+                  + f"  flips/step={row['flips_per_step']:.3g}  ({row['seconds']} s)", flush=True)
+    plot(rows, out / "study.png")
+    print(f"table: {table}\nfigure: {out / 'study.png'}")
+
+
+if __name__ == "__main__":
+    main()
