@@ -182,3 +182,26 @@ def test_rhombile_crystal_is_exact():
     assert np.bincount(crystal.vertex_degrees()).tolist() == [0, 0, 0, 72, 0, 0, 36]
     assert vf.coordination(crystal) == pytest.approx(4.0)
     assert vf.psi6(crystal) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("rule", sorted(T1_RULES))
+def test_sweep_leaves_the_geometry_of_the_final_mesh(rule):
+    """The sweep updates the geometry locally after every flip and every undone trial;
+    the result equals a full recomputation on the final mesh."""
+    from vertexflow.topology import T1_RULES as codes, t1_sweep
+
+    model = vf.VertexModel(beta=0.3)
+    tissue = vf.voronoi(80, seed=6)
+    geom = model.geometry(tissue)
+    log = (np.zeros(500, np.int64), np.zeros((500, 4), np.int64), np.zeros((500, 2)))
+    n, bad = t1_sweep(tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_cell,
+                      tissue.he_next, tissue.he_prev, tissue.he_twin, tissue.cell_he,
+                      tissue.edges[::4].copy(), tissue.box.params, codes[rule], 0.15, 0.015,
+                      model.params, model.shape_code, geom.edge_vec, geom.edge_len,
+                      geom.edge_inv, geom.area, geom.perimeter, geom.q_edge, geom.q_active,
+                      geom.centre, *log, 0)
+    assert n > 0
+    tissue.validate()
+    full = model.geometry(tissue)
+    for name in ("edge_vec", "edge_len", "edge_inv", "area", "perimeter", "q_edge", "q_active"):
+        np.testing.assert_array_equal(getattr(geom, name), getattr(full, name), err_msg=name)

@@ -56,7 +56,7 @@ from numba import njit
 from .box import min_image, wrap
 from .errors import ParameterError
 from .forces import A0, BETA, K_A, K_P, P0
-from .geometry import refresh_around
+from .geometry import update_cell, update_edge
 
 #: Columns of the flip log kept by the kernels: half-edge, four cells, midpoint x, y.
 LOG_CELLS = 4
@@ -284,6 +284,64 @@ def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, loca
 
 
 @njit(cache=True, error_model="numpy")
+def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, shape_code, local,
+                  cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre):
+    """Recompute the geometry a flip (or its undo) changes: the five edges at its two
+    vertices (``local[0]`` and ``local[2:6]``, each with its twin) and the four cells.
+    Returns the first of the four cells that is inverted or degenerate, or -1."""
+    for k in (0, 2, 3, 4, 5):
+        update_edge(positions, he_src, he_tgt, he_twin, local[k], box, edge_vec, edge_len, edge_inv)
+    bad = -1
+    for k in range(4):
+        if not update_cell(positions, he_src, he_next, cell_he, box, shape_code, False, edge_vec,
+                           edge_len, edge_inv, area, perimeter, q_edge, q_active, centre,
+                           cells[k]) and bad < 0:
+            bad = cells[k]
+    return bad
+
+
+@njit(cache=True, error_model="numpy")
+def _save_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
+                   saved):
+    """Copy the geometry :func:`_refresh_flip` overwrites into ``saved`` (N_LOCAL + 4, 6)."""
+    for k in range(N_LOCAL):
+        g = local[k]
+        saved[k, 0] = edge_vec[g, 0]
+        saved[k, 1] = edge_vec[g, 1]
+        saved[k, 2] = edge_len[g]
+        saved[k, 3] = edge_inv[g]
+    for k in range(4):
+        c = cells[k]
+        r = N_LOCAL + k
+        saved[r, 0] = area[c]
+        saved[r, 1] = perimeter[c]
+        saved[r, 2] = q_edge[c, 0]
+        saved[r, 3] = q_edge[c, 1]
+        saved[r, 4] = q_active[c, 0]
+        saved[r, 5] = q_active[c, 1]
+
+
+@njit(cache=True, error_model="numpy")
+def _restore_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
+                      q_active, saved):
+    for k in range(N_LOCAL):
+        g = local[k]
+        edge_vec[g, 0] = saved[k, 0]
+        edge_vec[g, 1] = saved[k, 1]
+        edge_len[g] = saved[k, 2]
+        edge_inv[g] = saved[k, 3]
+    for k in range(4):
+        c = cells[k]
+        r = N_LOCAL + k
+        area[c] = saved[r, 0]
+        perimeter[c] = saved[r, 1]
+        q_edge[c, 0] = saved[r, 2]
+        q_edge[c, 1] = saved[r, 3]
+        q_active[c, 0] = saved[r, 4]
+        q_active[c, 1] = saved[r, 5]
+
+
+@njit(cache=True, error_model="numpy")
 def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter, q_active,
                   params, g0):
     """Force on the source vertex of half-edge ``g0`` (the rule of
@@ -349,7 +407,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     saved_he = np.empty((N_LOCAL, 5), dtype=np.int64)
     saved_cell = np.empty(4, dtype=np.int64)
     saved_pos = np.empty((2, 2))
-    one = np.empty(1, dtype=np.int64)
+    saved_geo = np.empty((N_LOCAL + 4, 6))
     thr2 = threshold * threshold
     bad = -1
     for k in range(edges.shape[0]):
@@ -375,18 +433,19 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         length = new_length
         if rule == DOUBLE:
             length = 2.0 * np.sqrt(length2)
+        _local_half_edges(he_next, he_prev, he_twin, h, local)
         e_before = 0.0
         if tested:
-            _local_half_edges(he_next, he_prev, he_twin, h, local)
             _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
                   saved_he, saved_cell, saved_pos)
+            _save_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
+                           q_active, saved_geo)
             e_before = _local_energy(area, perimeter, params, cells)
         mx, my = flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
                            cell_he, box, h, length)
-        one[0] = h
-        flip_bad = refresh_around(positions, he_src, he_tgt, he_next, he_prev, he_twin, he_cell,
-                                  cell_he, box, shape_code, False, one, edge_vec, edge_len,
-                                  edge_inv, area, perimeter, q_edge, q_active, centre)
+        flip_bad = _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box,
+                                 shape_code, local, cells, edge_vec, edge_len, edge_inv, area,
+                                 perimeter, q_edge, q_active, centre)
         if tested:
             keep = flip_bad < 0
             if keep and rule == LENGTHENING:
@@ -400,9 +459,8 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
             if not keep:
                 _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local,
                          cells, saved_he, saved_cell, saved_pos)
-                refresh_around(positions, he_src, he_tgt, he_next, he_prev, he_twin, he_cell,
-                               cell_he, box, shape_code, False, one, edge_vec, edge_len,
-                               edge_inv, area, perimeter, q_edge, q_active, centre)
+                _restore_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter,
+                                  q_edge, q_active, saved_geo)
                 continue
         elif flip_bad >= 0 and bad < 0:
             bad = flip_bad
