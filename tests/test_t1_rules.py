@@ -184,13 +184,15 @@ def test_rhombile_crystal_is_exact():
     assert vf.psi6(crystal) == pytest.approx(1.0)
 
 
+@pytest.mark.parametrize("shape_tensor", ["edge", "vertex_inertia"])
 @pytest.mark.parametrize("rule", sorted(T1_RULES))
-def test_sweep_leaves_the_geometry_of_the_final_mesh(rule):
+def test_sweep_leaves_the_geometry_of_the_final_mesh(rule, shape_tensor):
     """The sweep updates the geometry locally after every flip and every undone trial;
-    the result equals a full recomputation on the final mesh."""
+    the result equals a full recomputation on the final mesh (the vertex-inertia tensor
+    covers the second cell walk)."""
     from vertexflow.topology import T1_RULES as codes, t1_sweep
 
-    model = vf.VertexModel(beta=0.3)
+    model = vf.VertexModel(beta=0.3, shape_tensor=shape_tensor)
     tissue = vf.voronoi(80, seed=6)
     geom = model.geometry(tissue)
     log = (np.zeros(500, np.int64), np.zeros((500, 4), np.int64), np.zeros((500, 2)))

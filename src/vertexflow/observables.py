@@ -54,7 +54,7 @@ T1_WINDOW = 100.0
 
 # ====================================================================== kernels
 @njit(cache=True, error_model="numpy")
-def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, psi, n_bonds):
+def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, min_bond_length, psi, n_bonds):
     """Fill ``psi`` (C,) complex128 with Psi_j and ``n_bonds`` (C,) int64 with N_j.
 
     ``points, offsets, order`` are the unwrapped cell polygons of
@@ -66,17 +66,20 @@ def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, psi, n_bond
 
     mid(h) - r_j the offset of the edge midpoint from the cell's vertex mean within the
     unwrapped polygon (no minimum image of the centre difference itself is taken).
+    Edges shorter than ``min_bond_length`` are not bonds (0 keeps every edge).
     ``Psi_j = (1/N_j) sum exp(6 i theta_jk)``; a cell without any bond gets ``Psi_j = 0``.
     """
     n_cells = offsets.shape[0] - 1
     n_half = he_twin.shape[0]
     mid = np.zeros((n_half, 2))
+    length2 = np.zeros(n_half)
     for c in range(n_cells):
         for k in range(offsets[c], offsets[c + 1]):
             k2 = k + 1 if k + 1 < offsets[c + 1] else offsets[c]
             h = order[k]
             mid[h, 0] = 0.5 * (points[k, 0] + points[k2, 0]) - centre[c, 0]
             mid[h, 1] = 0.5 * (points[k, 1] + points[k2, 1]) - centre[c, 1]
+            length2[h] = (points[k2, 0] - points[k, 0]) ** 2 + (points[k2, 1] - points[k, 1]) ** 2
     re = np.zeros(n_cells)
     im = np.zeros(n_cells)
     n_bonds[:] = 0
@@ -84,7 +87,7 @@ def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, psi, n_bond
         t = he_twin[h]
         cj = he_cell[h]
         ck = he_cell[t]
-        if h > t or cj < 0 or ck < 0:
+        if h > t or cj < 0 or ck < 0 or length2[h] < min_bond_length * min_bond_length:
             continue
         # the bond j -> k and its reverse k -> j have the same exp(6 i theta)
         dx = mid[h, 0] - mid[t, 0]
@@ -220,7 +223,7 @@ def _geometry(tissue, geom: Geometry | None) -> Geometry:
 
 
 # ====================================================================== hexatic order
-def cell_hexatic(tissue, geom: Geometry | None = None) -> np.ndarray:
+def cell_hexatic(tissue, geom: Geometry | None = None, min_bond_length: float = 0.0) -> np.ndarray:
     """Local hexatic order of every cell, complex array (n_cells,).
 
     .. math::
@@ -244,7 +247,11 @@ def cell_hexatic(tissue, geom: Geometry | None = None) -> np.ndarray:
       unwrapped from its first vertex with the box's minimum image of each edge vector.
       It equals the minimum-image centre difference of MODEL.md whenever that is
       unambiguous (centres closer than half the box), and stays right in sheared boxes;
-    * a cell with no bond (a lone free cell) has ``Psi_j = 0``.
+    * a cell with no bond (a lone free cell) has ``Psi_j = 0``;
+    * ``min_bond_length`` > 0 drops the bonds across edges shorter than it, so that cells
+      meeting only at a many-fold cluster of close vertices (a collapsed edge) are not
+      neighbours, as they are not across a true many-fold vertex.  The default, 0, keeps
+      every shared edge (docs/rhombile.md compares both on the rhombile regime).
 
     ``geom`` (optional) is the tissue's current :class:`Geometry`, to skip recomputing it.
     Dimensionless; ``|Psi_j| <= 1``.  Example: ``vf.observables.cell_hexatic(vf.hexagonal(100,
@@ -254,12 +261,14 @@ def cell_hexatic(tissue, geom: Geometry | None = None) -> np.ndarray:
     psi = np.empty(tissue.n_cells, dtype=np.complex128)
     n_bonds = np.empty(tissue.n_cells, dtype=np.int64)
     points, offsets, order = cell_polygons(tissue, geom)
-    hexatic_kernel(points, offsets, order, geom.centre, tissue.he_cell, tissue.he_twin, psi,
+    min_bond_length = require_number("min_bond_length", min_bond_length, minimum=0)
+    hexatic_kernel(points, offsets, order, geom.centre, tissue.he_cell, tissue.he_twin,
+                   min_bond_length, psi,
                    n_bonds)
     return psi
 
 
-def psi6(tissue, geom: Geometry | None = None) -> float:
+def psi6(tissue, geom: Geometry | None = None, min_bond_length: float = 0.0) -> float:
     """Tissue hexatic order parameter (dimensionless, in [0, 1]).
 
     .. math::
@@ -268,9 +277,10 @@ def psi6(tissue, geom: Geometry | None = None) -> float:
 
     with :math:`\\Psi_j` from :func:`cell_hexatic` (main text, text after Fig. 1;
     supplement Sec. "Bond-orientational correlation function"; MODEL.md "Observables").
-    A perfect honeycomb, in any orientation, gives 1.
+    A perfect honeycomb, in any orientation, gives 1, and so does a perfect rhombile
+    crystal.  ``min_bond_length``: see :func:`cell_hexatic`.
     """
-    return float(abs(np.mean(cell_hexatic(tissue, geom))))
+    return float(abs(np.mean(cell_hexatic(tissue, geom, min_bond_length))))
 
 
 def g6(tissue, bins=50, r_max=None) -> tuple[np.ndarray, np.ndarray]:

@@ -78,13 +78,13 @@ def t1_rule_code(name: str) -> int:
         ) from None
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _rotate(he_twin, he_prev, h):
     """The next half-edge leaving the source of ``h``, turning clockwise."""
     return he_twin[he_prev[h]]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _is_three_fold(he_twin, he_prev, h):
     g1 = _rotate(he_twin, he_prev, h)
     if g1 == h:
@@ -95,7 +95,7 @@ def _is_three_fold(he_twin, he_prev, h):
     return _rotate(he_twin, he_prev, g2) == h
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _n_sides(he_next, h):
     n = 1
     g = he_next[h]
@@ -105,7 +105,7 @@ def _n_sides(he_next, h):
     return n
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _smallest_in_cycle(he_next, h):
     """The smallest half-edge index of the ``next``-cycle through ``h``."""
     best = h
@@ -117,14 +117,14 @@ def _smallest_in_cycle(he_next, h):
     return best
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def t1_cells(he_cell, he_next, he_prev, he_twin, h):
     """The cells (C1, C2, C3, C4) of a flip of ``h``: C1, C2 lose the edge, C3, C4 gain it."""
     t = he_twin[h]
     return (he_cell[h], he_cell[t], he_cell[he_twin[he_prev[h]]], he_cell[he_twin[he_next[h]]])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def can_flip(he_cell, he_next, he_prev, he_twin, h):
     """Whether the edge of half-edge ``h`` may be flipped (see the module docstring)."""
     c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
@@ -138,7 +138,7 @@ def can_flip(he_cell, he_next, he_prev, he_twin, h):
     return _n_sides(he_next, h) > 3 and _n_sides(he_next, t) > 3
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he,
               box, h, new_length):
     """Flip the edge of half-edge ``h`` (no eligibility check: see :func:`can_flip`).
@@ -228,7 +228,7 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
 N_LOCAL = 10
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _local_half_edges(he_next, he_prev, he_twin, h, out):
     """Fill ``out`` (N_LOCAL,) with every half-edge whose src, tgt, cell, next or prev a
     flip of ``h`` may change: h, its twin, their neighbours in C1 and C2 and the twins
@@ -246,7 +246,7 @@ def _local_half_edges(he_next, he_prev, he_twin, h, out):
     out[9] = he_twin[out[5]]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
           saved_he, saved_cell, saved_pos):
     """Copy the mesh entries a flip changes, so that :func:`_restore` undoes it exactly."""
@@ -265,7 +265,7 @@ def _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, 
         saved_pos[k, 1] = positions[v, 1]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
              saved_he, saved_cell, saved_pos):
     for k in range(N_LOCAL):
@@ -283,7 +283,7 @@ def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, loca
         positions[v, 1] = saved_pos[k, 1]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, shape_code, local,
                   cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre):
     """Recompute the geometry a flip (or its undo) changes: the five edges at its two
@@ -300,7 +300,7 @@ def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, sha
     return bad
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _save_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
                    saved):
     """Copy the geometry :func:`_refresh_flip` overwrites into ``saved`` (N_LOCAL + 4, 6)."""
@@ -321,7 +321,7 @@ def _save_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, 
         saved[r, 5] = q_active[c, 1]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _restore_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
                       q_active, saved):
     for k in range(N_LOCAL):
@@ -341,7 +341,7 @@ def _restore_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimete
         q_active[c, 1] = saved[r, 5]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter, q_active,
                   params, g0):
     """Force on the source vertex of half-edge ``g0`` (the rule of
@@ -374,7 +374,7 @@ def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter
     return fx, fy
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _local_energy(area, perimeter, params, cells):
     e = 0.0
     for k in range(4):
