@@ -117,7 +117,8 @@ def plot(rows: list[dict], path: Path) -> None:
         ax.set_ylabel(labels[key])
         for b in (0.20, 0.24, 0.37):  # the paper's beta_1, beta_2, beta_3
             ax.axvline(b, color="0.8", lw=0.8, zorder=0)
-    axes[3].set_yscale("symlog", linthresh=1e-4)
+    axes[3].set_yscale("symlog", linthresh=1e-5)
+    axes[3].set_ylim(bottom=0)
     for ax in axes[2:]:
         ax.set_xlabel("activity beta")
     axes[0].legend(fontsize=8)

@@ -80,11 +80,13 @@ def test_edges_at_or_above_the_threshold_and_many_fold_vertices_are_left_alone()
         assert _same(crystal, before)
 
 
+@pytest.mark.parametrize("shape_tensor", ["edge", "vertex_inertia"])
 @pytest.mark.parametrize("beta", [0.0, 0.3])
-def test_lengthening_rule_keeps_exactly_the_flips_whose_new_edge_grows(beta):
+def test_lengthening_rule_keeps_exactly_the_flips_whose_new_edge_grows(beta, shape_tensor):
     """Decision of the kernel vs the sign of dl/dt from the full force kernel on a flipped
-    copy; a rejected flip leaves the mesh bitwise unchanged."""
-    model = vf.VertexModel(beta=beta)
+    copy; a rejected flip leaves the mesh bitwise unchanged.  The edge tensor decides
+    without touching the mesh, the inertia tensors by a flip and its undo: both paths."""
+    model = vf.VertexModel(beta=beta, shape_tensor=shape_tensor)
     base = vf.voronoi(60, seed=3)
     kept = rejected = 0
     for h in flippable_edges(base)[::3]:
@@ -108,8 +110,9 @@ def test_lengthening_rule_keeps_exactly_the_flips_whose_new_edge_grows(beta):
     assert kept > 0 and rejected > 0
 
 
-def test_energy_rule_keeps_exactly_the_flips_that_lower_the_energy():
-    model = vf.VertexModel(beta=0.3, P0=3.0)
+@pytest.mark.parametrize("shape_tensor", ["edge", "area_inertia"])
+def test_energy_rule_keeps_exactly_the_flips_that_lower_the_energy(shape_tensor):
+    model = vf.VertexModel(beta=0.3, P0=3.0, shape_tensor=shape_tensor)
     base = vf.voronoi(60, seed=4)
     e0 = model.energy(base)
     kept = rejected = 0

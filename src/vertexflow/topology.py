@@ -65,7 +65,7 @@ LOG_CELLS = 4
 T1_RULES = {"fixed": 0, "double": 1, "lengthening": 2, "energy": 3}
 FIXED, DOUBLE, LENGTHENING, ENERGY = range(4)
 #: The rule of a run that names none (the choice is argued in docs/rhombile.md).
-DEFAULT_T1_RULE = "fixed"
+DEFAULT_T1_RULE = "lengthening"
 
 
 def t1_rule_code(name: str) -> int:
@@ -139,6 +139,42 @@ def can_flip(he_cell, he_next, he_prev, he_twin, h):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2):
+    """Midpoint ``(mx, my)`` of the edge a -> b and the unit vector ``(px, py)`` along
+    which a flip places vertex a (b goes the other way): the edge turned by +90 degrees,
+    i.e. towards C1, checked against the side of C1 seen from the neighbours,
+    ``(x + z) - (y + w)`` relative to the midpoint (``p1, n1`` and ``p2, n2`` are the
+    half-edges before and after h in C1 and its twin in C2)."""
+    dx, dy = min_image(positions[b, 0] - positions[a, 0], positions[b, 1] - positions[a, 1], box)
+    mx = positions[a, 0] + 0.5 * dx
+    my = positions[a, 1] + 0.5 * dy
+    sx = 0.0
+    sy = 0.0
+    for k in range(4):
+        g = p1 if k == 0 else (n1 if k == 1 else (p2 if k == 2 else n2))
+        far = he_src[g] if k == 0 or k == 2 else he_tgt[g]
+        ox, oy = min_image(positions[far, 0] - mx, positions[far, 1] - my, box)
+        if k < 2:
+            sx += ox
+            sy += oy
+        else:
+            sx -= ox
+            sy -= oy
+    length = np.sqrt(dx * dx + dy * dy)
+    if length > 0.0:
+        px = -dy / length
+        py = dx / length
+        if px * sx + py * sy < 0.0:  # the edge has turned through zero length
+            px = -px
+            py = -py
+    else:
+        norm = np.sqrt(sx * sx + sy * sy)
+        px = sx / norm
+        py = sy / norm
+    return mx, my, px, py
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he,
               box, h, new_length):
     """Flip the edge of half-edge ``h`` (no eligibility check: see :func:`can_flip`).
@@ -163,33 +199,7 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     c3 = he_cell[v]
     c4 = he_cell[s]
     # geometry: rotate the edge about its midpoint, vertex a towards C1
-    dx, dy = min_image(positions[b, 0] - positions[a, 0], positions[b, 1] - positions[a, 1], box)
-    mx = positions[a, 0] + 0.5 * dx
-    my = positions[a, 1] + 0.5 * dy
-    # side of C1 from the neighbours: (x + z) - (y + w), relative to the midpoint
-    sx = 0.0
-    sy = 0.0
-    for k in range(4):
-        g = p1 if k == 0 else (n1 if k == 1 else (p2 if k == 2 else n2))
-        far = he_src[g] if k == 0 or k == 2 else he_tgt[g]
-        ox, oy = min_image(positions[far, 0] - mx, positions[far, 1] - my, box)
-        if k < 2:
-            sx += ox
-            sy += oy
-        else:
-            sx -= ox
-            sy -= oy
-    length = np.sqrt(dx * dx + dy * dy)
-    if length > 0.0:
-        px = -dy / length
-        py = dx / length
-        if px * sx + py * sy < 0.0:  # the edge has turned through zero length
-            px = -px
-            py = -py
-    else:
-        norm = np.sqrt(sx * sx + sy * sy)
-        px = sx / norm
-        py = sy / norm
+    mx, my, px, py = _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)
     half = 0.5 * new_length
     positions[a, 0], positions[a, 1] = wrap(mx + half * px, my + half * py, box)
     positions[b, 0], positions[b, 1] = wrap(mx - half * px, my - half * py, box)
@@ -384,6 +394,136 @@ def _local_energy(area, perimeter, params, cells):
     return e
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _segment(x0, y0, x1, y1):
+    """Shoelace term ``r0 x r1``, length and edge-tensor terms ``(e_x^2, e_x e_y)/l`` of
+    the segment r0 -> r1."""
+    ex = x1 - x0
+    ey = y1 - y0
+    length = np.sqrt(ex * ex + ey * ey)
+    return x0 * y1 - x1 * y0, length, ex * ex / length, ex * ey / length
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _changed_cell(area, perimeter, q_edge, c, old, new):
+    """Area, perimeter and edge tensor (Q_xx, Q_xy) of cell ``c`` once the boundary path
+    whose segment sums are ``old`` (shoelace, length, S_xx, S_xy) is replaced by the path
+    with sums ``new`` between the same end points."""
+    a = area[c] + 0.5 * (new[0] - old[0])
+    p = perimeter[c] + new[1] - old[1]
+    sxx = (q_edge[c, 0] + 0.5) * perimeter[c] + new[2] - old[2]
+    sxy = q_edge[c, 1] * perimeter[c] + new[3] - old[3]
+    return a, p, sxx / p - 0.5, sxy / p
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _path_sums(xs, ys, n, out):
+    """Segment sums (shoelace, length, S_xx, S_xy) of the path through the first ``n``
+    points of ``xs, ys``."""
+    out[:] = 0.0
+    for i in range(n - 1):
+        c, l, sxx, sxy = _segment(xs[i], ys[i], xs[i + 1], ys[i + 1])
+        out[0] += c
+        out[1] += l
+        out[2] += sxx
+        out[3] += sxy
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _edge_pull(fx, fy, cell_new, left, right, params, ex, ey):
+    """Add to ``(fx, fy)`` the force of one edge (vector ``e``, cells ``left`` and
+    ``right`` by their rows of ``cell_new``: A, P, Q_xx, Q_xy) on its source vertex: the
+    rule of :func:`~vertexflow.forces.distribute_forces`."""
+    sxx = 0.0
+    sxy = 0.0
+    syy = 0.0
+    tt = 0.0
+    for side in range(2):
+        r = left if side == 0 else right
+        sign = 1.0 if side == 0 else -1.0
+        pressure = params[K_A] * (cell_new[r, 0] - params[A0])
+        sxx += sign * (pressure - params[BETA] * cell_new[r, 2])
+        sxy += sign * (-params[BETA] * cell_new[r, 3])
+        syy += sign * (pressure + params[BETA] * cell_new[r, 2])
+        tt += params[K_P] * (cell_new[r, 1] - params[P0])
+    inv = 1.0 / np.sqrt(ex * ex + ey * ey)
+    fx += -0.5 * (sxx * ey - sxy * ex) + tt * ex * inv
+    fy += -0.5 * (sxy * ey - syy * ex) + tt * ey * inv
+    return fx, fy
+
+
+@njit(cache=True, error_model="numpy")
+def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, rule, h, length,
+                    params, area, perimeter, q_edge, cells, scratch, cell_new):
+    """Whether ``rule`` (lengthening or energy) keeps the flip of ``h`` to ``length``,
+    for the edge shape tensor, computed without touching the mesh.
+
+    The flip changes four boundary paths (vertex a moves to ``a' = m + (length/2) p``,
+    b to ``b' = m - (length/2) p``; see the figure of the module docstring):
+    C1 ``x a b z -> x a' z``, C2 ``w b a y -> w b' y``, C3 ``y a x -> y b' a' x`` and
+    C4 ``z b w -> z a' b' w``.  The new areas, perimeters and edge tensors of the four
+    cells follow from the old ones and the segment sums of the old and new paths; the
+    forces on a' and b' from the three edges at each.  Gives the same answer as making the
+    flip and measuring (:func:`t1_sweep` does that for the inertia shape tensors).
+    """
+    t = he_twin[h]
+    a = he_src[h]
+    b = he_tgt[h]
+    p1 = he_prev[h]
+    n1 = he_next[h]
+    p2 = he_prev[t]
+    n2 = he_next[t]
+    mx, my, px, py = _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)
+    # points relative to the midpoint: 0 x, 1 z, 2 y, 3 w, 4 a, 5 b, 6 a', 7 b'
+    xs = scratch[0]
+    ys = scratch[1]
+    for k, v in enumerate((he_src[p1], he_tgt[n1], he_tgt[n2], he_src[p2], a, b)):
+        xs[k], ys[k] = min_image(positions[v, 0] - mx, positions[v, 1] - my, box)
+    half = 0.5 * length
+    xs[6] = half * px
+    ys[6] = half * py
+    xs[7] = -half * px
+    ys[7] = -half * py
+    old = scratch[2, :4]
+    new = scratch[3, :4]
+    px_ = scratch[4]
+    py_ = scratch[5]
+    # (old path, new path) of C1..C4 as point indices, -1 ends a path
+    paths = ((0, 4, 5, 1), (0, 6, 1, -1), (3, 5, 4, 2), (3, 7, 2, -1),
+             (2, 4, 0, -1), (2, 7, 6, 0), (1, 5, 3, -1), (1, 6, 7, 3))
+    e_old = 0.0
+    e_new = 0.0
+    for k in range(4):
+        for which in range(2):
+            path = paths[2 * k + which]
+            n = 0
+            for i in path:
+                if i >= 0:
+                    px_[n] = xs[i]
+                    py_[n] = ys[i]
+                    n += 1
+            _path_sums(px_, py_, n, old if which == 0 else new)
+        c = cells[k]
+        cell_new[k, 0], cell_new[k, 1], cell_new[k, 2], cell_new[k, 3] = _changed_cell(
+            area, perimeter, q_edge, c, old, new)
+        if not (cell_new[k, 0] > 0.0 and np.isfinite(cell_new[k, 0])):
+            return False
+        e_old += 0.5 * params[K_A] * (area[c] - params[A0]) ** 2 \
+            + 0.5 * params[K_P] * (perimeter[c] - params[P0]) ** 2
+        e_new += 0.5 * params[K_A] * (cell_new[k, 0] - params[A0]) ** 2 \
+            + 0.5 * params[K_P] * (cell_new[k, 1] - params[P0]) ** 2
+    if rule == ENERGY:
+        return e_new < e_old
+    # forces on a' (edges to x, z, b') and b' (edges to y, w, a'); rows: 0 C1 .. 3 C4
+    fax, fay = _edge_pull(0.0, 0.0, cell_new, 2, 0, params, xs[0] - xs[6], ys[0] - ys[6])
+    fax, fay = _edge_pull(fax, fay, cell_new, 0, 3, params, xs[1] - xs[6], ys[1] - ys[6])
+    fax, fay = _edge_pull(fax, fay, cell_new, 3, 2, params, xs[7] - xs[6], ys[7] - ys[6])
+    fbx, fby = _edge_pull(0.0, 0.0, cell_new, 1, 2, params, xs[2] - xs[7], ys[2] - ys[7])
+    fbx, fby = _edge_pull(fbx, fby, cell_new, 3, 1, params, xs[3] - xs[7], ys[3] - ys[7])
+    fbx, fby = _edge_pull(fbx, fby, cell_new, 2, 3, params, xs[6] - xs[7], ys[6] - ys[7])
+    return (fbx - fax) * (xs[7] - xs[6]) + (fby - fay) * (ys[7] - ys[6]) > 0.0
+
+
 @njit(cache=True, error_model="numpy")
 def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges, box,
              rule, threshold, new_length, params, shape_code,
@@ -408,6 +548,8 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     saved_cell = np.empty(4, dtype=np.int64)
     saved_pos = np.empty((2, 2))
     saved_geo = np.empty((N_LOCAL + 4, 6))
+    scratch = np.empty((6, 8))
+    cell_new = np.empty((4, 4))
     thr2 = threshold * threshold
     bad = -1
     for k in range(edges.shape[0]):
@@ -433,6 +575,12 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         length = new_length
         if rule == DOUBLE:
             length = 2.0 * np.sqrt(length2)
+        if tested and shape_code == 0:  # the edge tensor: decide without touching the mesh
+            if not _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box,
+                                   rule, h, length, params, area, perimeter, q_edge, cells,
+                                   scratch, cell_new):
+                continue
+            tested = False  # decided: make the flip
         _local_half_edges(he_next, he_prev, he_twin, h, local)
         e_before = 0.0
         if tested:
