@@ -2,48 +2,67 @@
 
 Implements Lin, Merkel & Rupprecht, "Tissue fluidization by cell-shape-controlled active
 stresses": a periodic 2D vertex model in which every cell exerts the active stress
-``-beta Q`` along its own shape tensor Q.
+``-beta Q`` along its own shape tensor Q (docs/model.md).
+
+The package is one room per concept, imports pointing down only::
+
+    defaults, errors, validation   the paper's parameters, error classes, input checks
+    _kernels/   every numba kernel (box maths, geometry, forces, stress, T1, time step, analyses)
+    mesh/       Box, Tissue (building, storing, validating), Geometry, the polygon unwrapper
+    tissues/    initial tissues and the registry of --init names
+    physics/    the model, forces, stresses, T1 rules
+    analysis/   one module per analysis, and the table of recorded observables
+    dynamics/   the run loop with writers and updaters, stress-free preparation, protocols
+    rheology    step shear and shear ramp
+    io/         trajectory files, exports (ParaView)
+    plot/       pictures, observable series, movies
+    config, runner   run parameters; runs from parameters to files
+    cli/        the command line, one module per command group
+
+``vertexflow.plot``, ``vertexflow.io.export`` and their functions are imported on first
+use, so ``import vertexflow`` does not load matplotlib or meshio.
 """
 
-from importlib.metadata import PackageNotFoundError, version as _version
+from importlib import import_module
 
-from .box import Box
-from .builders import from_arrays, hexagonal, perturb, rhombile, single_cell, voronoi
-from .errors import MeshError, ParameterError, SimulationError, TrajectoryError, VertexflowError
-from .geometry import (
-    SHAPE_TENSORS,
-    cell_areas,
-    cell_centres,
-    cell_perimeters,
-    compute_geometry,
-    elongation,
-    shape_tensors,
-)
+from ._version import __version__
+from .analysis import (OBSERVABLES, Observable, T1RateCounter, cell_hexatic, coordination, g6,
+                       psi6, vertex_clusters)
 from .config import RunConfig
-from .forces import forces_from_cell_stress
-from .mesh import Tissue
-from .model import VertexModel
-from .observables import T1RateCounter, cell_hexatic, coordination, g6, psi6, vertex_clusters
-from .preparation import prepare_stress_free
+from .dynamics import ActivityRamp, Periodic, Simulation, prepare_stress_free
+from .errors import MeshError, ParameterError, SimulationError, TrajectoryError, VertexflowError
+from .io import Trajectory, TrajectoryWriter, open_trajectory
+from .mesh import (SHAPE_TENSORS, Box, Tissue, cell_areas, cell_centres, cell_perimeters,
+                   compute_geometry, elongation, shape_tensors)
+from .physics import VertexModel, cell_stress, forces_from_cell_stress, t1_flip, tissue_stress
 from .runner import resume_run, start_run
-from .simulation import Simulation
-from .stress import cell_stress, tissue_stress
-from .topology import t1_flip
-from .trajectory import Trajectory, TrajectoryWriter, open_trajectory
+from .tissues import from_arrays, hexagonal, perturb, rhombile, single_cell, voronoi
 
-try:
-    __version__ = _version("vertexflow")
-except PackageNotFoundError:  # running from a source tree without installation
-    __version__ = "0.0.0+unknown"
+#: Names imported on first use: name -> module (heavy optional parts).
+_LAZY = {
+    "plot": "vertexflow.plot", "draw_tissue": "vertexflow.plot", "plot_frame": "vertexflow.plot",
+    "plot_observables": "vertexflow.plot", "write_movie": "vertexflow.plot",
+    "export_trajectory": "vertexflow.io.export",
+}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        module = import_module(_LAZY[name])
+        value = module if module.__name__.endswith("." + name) else getattr(module, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'vertexflow' has no attribute {name!r}")
+
 
 __all__ = [
-    "Box", "Tissue", "VertexModel", "Simulation", "RunConfig",
+    "Box", "Tissue", "VertexModel", "Simulation", "RunConfig", "Periodic", "ActivityRamp",
     "hexagonal", "voronoi", "single_cell", "rhombile", "from_arrays", "perturb",
     "cell_areas", "cell_perimeters", "cell_centres", "shape_tensors", "elongation",
     "compute_geometry", "SHAPE_TENSORS", "forces_from_cell_stress", "cell_stress",
     "tissue_stress", "psi6", "cell_hexatic", "coordination", "vertex_clusters", "g6",
-    "T1RateCounter", "t1_flip", "prepare_stress_free", "start_run", "resume_run",
-    "Trajectory", "TrajectoryWriter", "open_trajectory",
+    "T1RateCounter", "OBSERVABLES", "Observable", "t1_flip", "prepare_stress_free",
+    "start_run", "resume_run", "Trajectory", "TrajectoryWriter", "open_trajectory",
     "VertexflowError", "ParameterError", "MeshError", "SimulationError", "TrajectoryError",
-    "__version__",
+    "__version__", *_LAZY,
 ]

@@ -27,3 +27,7 @@ class SimulationError(VertexflowError, RuntimeError):
 
 class TrajectoryError(VertexflowError, OSError):
     """A trajectory file is missing, corrupt or not a vertexflow trajectory."""
+
+
+class FrameIndexError(TrajectoryError, IndexError):
+    """A frame index outside the frames a trajectory holds."""

@@ -8,8 +8,9 @@
   (its maximum) and the modulus from its initial slope.
 
 Strains are dimensionless, times in gamma/(K_A A0), stresses in K_A A0.  Both work on a
-:class:`~vertexflow.simulation.Simulation`, so any tissue, model and shape tensor can be
-sheared; the box must be periodic.
+:class:`~vertexflow.dynamics.Simulation`, so any tissue, model and shape tensor can be
+sheared; the box must be periodic.  Each collects the stress through a writer of its own
+beside the caller's ``writers`` (e.g. a trajectory file).
 """
 
 from __future__ import annotations
@@ -17,10 +18,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from tqdm.auto import tqdm
 
+from . import defaults
+from ._progress import progress_bar
+from .dynamics import Simulation, Writer
 from .errors import ParameterError
-from .simulation import Simulation
 from .validation import require_integer, require_number
 
 #: Number of blocks for the block-averaged standard error of a window's mean stress.
@@ -40,11 +42,10 @@ def block_mean(values: np.ndarray, n_blocks: int = N_BLOCKS) -> tuple[float, flo
     return float(values.mean()), float(blocks.std(ddof=1) / np.sqrt(n))
 
 
-class _Series:
-    """A writer that keeps (time, strain, sigma_xy) of every record and forwards to another."""
+class _Series(Writer):
+    """A writer that keeps (time, strain, sigma_xy, n_T1) of every record."""
 
-    def __init__(self, inner=None):
-        self.inner = inner
+    def __init__(self):
         self.last_step = -1
         self.time: list[float] = []
         self.strain: list[float] = []
@@ -52,20 +53,14 @@ class _Series:
         self.n_T1: list[int] = []
 
     def has_step(self, step):
-        return step <= self.last_step or (self.inner is not None and self.inner.has_step(step))
+        return step <= self.last_step
 
-    def record(self, sim, obs, flips):
-        self.last_step = obs["step"]
-        self.time.append(obs["time"])
-        self.strain.append(obs["strain"])
-        self.sigma_xy.append(float(obs["stress"][0, 1]))
-        self.n_T1.append(obs["n_T1"])
-        if self.inner is not None:
-            self.inner.record(sim, obs, flips)
-
-    def record_t1(self, sim, flips):
-        if self.inner is not None:
-            self.inner.record_t1(sim, flips)
+    def record(self, observables, flips, tissue):
+        self.last_step = observables["step"]
+        self.time.append(observables["time"])
+        self.strain.append(observables["strain"])
+        self.sigma_xy.append(float(observables["stress"][0, 1]))
+        self.n_T1.append(observables["n_T1"])
 
     def since(self, k: int) -> np.ndarray:
         return np.asarray(self.sigma_xy[k:])
@@ -102,8 +97,9 @@ class StepShearResult:
         return out
 
 
-def step_shear(sim: Simulation, strain: float = 0.01, relax: float = 100.0,
-               window: float = 100.0, writer=None, progress: bool = False) -> StepShearResult:
+def step_shear(sim: Simulation, strain: float = defaults.SHEAR_STRAIN,
+               relax: float = defaults.SHEAR_RELAX, window: float = defaults.SHEAR_WINDOW,
+               writers=(), progress: bool = False) -> StepShearResult:
     """Long-time shear modulus by a step strain (supplement Sec. I.C.2).
 
     Protocol, from the simulation's current state (relaxed beforehand by the caller):
@@ -120,17 +116,18 @@ def step_shear(sim: Simulation, strain: float = 0.01, relax: float = 100.0,
     strain = require_number("strain", strain)
     if strain == 0:
         raise ParameterError("strain = 0; a step shear needs a nonzero strain (e.g. 0.01)")
-    series = _Series(writer)
+    series = _Series()
+    writers = (series, *writers)
     n_window = _steps(sim, "window", window)
     n_relax = _steps(sim, "relax", relax)
-    sim.run(n_window, writer=series, progress=progress)
+    sim.run(n_window, writers=writers, progress=progress)
     k_before = len(series.sigma_xy) - n_window // sim.record_every
     before = series.since(k_before)
     sim.set_strain(sim.strain + strain)
     k_relax = len(series.sigma_xy)
-    sim.run(n_relax, writer=series, progress=progress)
+    sim.run(n_relax, writers=writers, progress=progress)
     k_after = len(series.sigma_xy)
-    sim.run(n_window, writer=series, progress=progress)
+    sim.run(n_window, writers=writers, progress=progress)
     after = series.since(k_after)
     mean_b, err_b = block_mean(before)
     mean_a, err_a = block_mean(after)
@@ -176,16 +173,16 @@ def analyse_curve(strain, sigma_xy, n_T1=None, fit_strain: float = 0.05) -> Ramp
     return RampResult(strain, sigma_xy, n_T1, float(sigma_xy[k]), float(strain[k]), slope)
 
 
-def ramp_shear(sim: Simulation, strain_step: float = 0.01, relax: float = 100.0,
-               max_strain: float = 3.0, writer=None, progress: bool = False,
-               curve: tuple | None = None) -> RampResult:
+def ramp_shear(sim: Simulation, strain_step: float = defaults.SHEAR_STRAIN_STEP,
+               relax: float = defaults.SHEAR_RELAX, max_strain: float = defaults.SHEAR_MAX_STRAIN,
+               writers=(), progress: bool = False, curve: tuple | None = None) -> RampResult:
     """Quasi-static simple shear (supplement Sec. I.C.3).
 
     Starting from the current strain gamma_0, repeat: set the strain to
     ``gamma_0 + k * strain_step`` (vertices mapped affinely from the unsheared reference),
     relax for ``relax``, record sigma_xy; up to ``max_strain`` total strain.  The first
-    point is the current state (strain gamma_0).  With ``writer`` a frame should be stored
-    at every point (``frame_every`` equal to the relaxation steps), so that
+    point is the current state (strain gamma_0).  A trajectory among ``writers`` should
+    store a frame at every point (``frame_every`` equal to the relaxation steps), so that
     :func:`vertexflow.runner.resume_ramp` can continue an interrupted ramp.
 
     ``curve = (strains, sigmas, n_T1s)`` continues a curve whose last point is the
@@ -198,22 +195,22 @@ def ramp_shear(sim: Simulation, strain_step: float = 0.01, relax: float = 100.0,
         raise ParameterError("relax must be a whole number of record intervals")
     n_points = int(round(max_strain / strain_step))
     require_integer("max_strain / strain_step", n_points, 1)
-    series = _Series(writer)
+    series = _Series()
+    writers = (series, *writers)
     if curve is None:
         gamma0 = sim.strain
-        obs = sim.run(0, writer=series)
+        obs = sim.run(0, writers=writers)
         strains, sigmas, flips = [sim.strain], [float(obs["stress"][0, 1])], [obs["n_T1"]]
     else:
         strains, sigmas, flips = (list(map(float, curve[0])), list(map(float, curve[1])),
                                   list(map(int, curve[2])))
         gamma0 = strains[0]
     done = len(strains) - 1
-    bar = tqdm(total=n_points, initial=done, disable=not progress, unit="strain step",
-               desc="shear ramp", dynamic_ncols=True)
+    bar = progress_bar(n_points, progress, initial=done, unit="strain step", desc="shear ramp")
     try:
         for k in range(done + 1, n_points + 1):
             sim.set_strain(gamma0 + k * strain_step)
-            obs = sim.run(n_relax, writer=series)
+            obs = sim.run(n_relax, writers=writers)
             strains.append(sim.strain)
             sigmas.append(float(obs["stress"][0, 1]))
             flips.append(obs["n_T1"])

@@ -1,47 +1,64 @@
-"""The jobs behind the command line: build the tissue a :class:`RunConfig` describes,
-prepare it, run it and write its trajectory, or continue (resume) a trajectory file; the
-same for the shear protocols and the activity ramp."""
+"""Runs from a :class:`RunConfig` to a trajectory file: what the command line does.
+
+Build the tissue a config describes (the ``--init`` registry), prepare it stress-free,
+run it and write its trajectory, or continue (resume) a trajectory file; the same for the
+shear protocols (:mod:`vertexflow.rheology`) and the activity ramp
+(:class:`vertexflow.dynamics.ActivityRamp`).  Nothing here prints or shows progress
+unless asked: ``progress=True`` shows bars, ``log`` (a function of one string) receives
+the messages the command line prints.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
-from .builders import hexagonal, perturb, single_cell, voronoi
+from . import defaults
+from .analysis import Observables, T1RateCounter
 from .config import RunConfig
+from .dynamics import ActivityRamp, PreparationReport, Simulation, activity_betas, prepare_stress_free
 from .errors import ParameterError
-from .model import VertexModel
-from .observables import T1RateCounter
-from .preparation import prepare_stress_free
-from .rheology import ramp_shear, step_shear
-from .simulation import Simulation
-from .trajectory import TrajectoryWriter, open_trajectory, refuse_existing
+from .io import TrajectoryWriter, open_trajectory, refuse_existing
+from .physics import VertexModel
+from .rheology import RampResult, StepShearResult, ramp_shear, step_shear
+from .tissues import builder, perturb
+
+Log = Callable[[str], None] | None
 
 
 @dataclass
 class RunResult:
-    """Where a run wrote, what it ended with, and its stress-free preparation report."""
+    """Where a run wrote, its parameters, what it ended with, and its stress-free
+    preparation (None if there was none, e.g. for a resumed run)."""
 
     path: str
     config: RunConfig
-    observables: dict
-    preparation: dict
+    observables: Observables
+    preparation: PreparationReport | None
 
 
 def model_from_config(config: RunConfig) -> VertexModel:
-    return VertexModel(K_A=config.ka, A0=config.a0, K_P=config.kp, P0=config.p0,
+    """The :class:`VertexModel` of ``config``."""
+    return VertexModel(K_A=config.K_A, A0=config.A0, K_P=config.K_P, P0=config.P0,
                        beta=config.beta, shape_tensor=config.shape_tensor)
+
+
+def simulation_from_config(tissue, config: RunConfig, step: int = 0,
+                           t1_counter: T1RateCounter | None = None) -> Simulation:
+    """A :class:`Simulation` of ``tissue`` with the parameters of ``config``."""
+    return Simulation(tissue, model_from_config(config), dt=config.dt, gamma=config.gamma,
+                      t1_threshold=config.t1_threshold, t1_rule=config.t1_rule,
+                      t1_new_length=config.t1_new_length, record_every=config.record_every,
+                      t1_window=config.t1_window, z_threshold=config.z_threshold, step=step,
+                      t1_counter=t1_counter)
 
 
 def build_tissue(config: RunConfig):
     """The initial tissue of ``config`` (its ``seed`` must be set), without vertex noise
     (:func:`prepared_tissue` adds it after the preparation)."""
-    if config.init == "hexagonal":
-        return hexagonal(config.cells, noise=0.0, seed=config.seed)
-    if config.init == "voronoi":
-        return voronoi(config.cells, noise=0.0, seed=config.seed)
-    return single_cell(noise=0.0, seed=config.seed)
+    return builder(config.init).make(config.cells, config.seed)
 
 
 def with_seed(config: RunConfig) -> RunConfig:
@@ -51,30 +68,32 @@ def with_seed(config: RunConfig) -> RunConfig:
     return config.replace(seed=int(np.random.SeedSequence().entropy % (2 ** 63)))
 
 
-def _simulation(tissue, config: RunConfig, step: int = 0, t1_counter=None) -> Simulation:
-    return Simulation(tissue, model_from_config(config), dt=config.dt, gamma=config.gamma,
-                      t1_threshold=config.t1_threshold, t1_rule=config.t1_rule,
-                      t1_new_length=config.t1_new_length,
-                      record_every=config.record_every, t1_window=config.t1_window,
-                      z_threshold=config.z_threshold, step=step, t1_counter=t1_counter)
+def _say(log: Log, message: str) -> None:
+    if log is not None:
+        log(message)
 
 
-def prepared_tissue(config: RunConfig, log=print):
+def prepared_tissue(config: RunConfig, log: Log = None, progress: bool = False):
     """The initial tissue of ``config`` (seed set): built without noise, prepared
     stress-free if it is periodic and ``config.prepare``, then perturbed by the vertex
-    noise (supplement Sec. I.A: the noise is applied at t = 0, after the preparation);
-    returns ``(tissue, preparation report as a dict)``."""
+    noise (supplement Sec. I.A: the noise is applied at t = 0, after the preparation).
+    Returns ``(tissue, report)``, the :class:`PreparationReport` or None."""
     tissue = build_tissue(config)
-    report = {}
+    report = None
     if config.prepare and tissue.box.periodic:
-        prep = prepare_stress_free(tissue, model_from_config(config), dt=config.dt,
-                                   t1_threshold=config.t1_threshold)
-        log(f"stress-free preparation: {prep.rounds} round(s), scale factors "
-            f"{', '.join(f'{s:.4f}' for s in prep.scale_factors)}, max |sigma| = "
-            f"{np.abs(prep.stress).max():.2e}")
-        report = prep.to_dict()
+        report = prepare_stress_free(tissue, model_from_config(config), dt=config.dt,
+                                     t1_threshold=config.t1_threshold, progress=progress)
+        _say(log, report.summary())
     perturb(tissue, config.noise, config.seed)
     return tissue, report
+
+
+def _create(out, tissue, sim: Simulation, config: RunConfig, preparation, overwrite: bool,
+            protocol: dict | None = None) -> TrajectoryWriter:
+    return TrajectoryWriter.create(out, tissue, sim.model, config.to_dict(), config.seed,
+                                   config.frame_every,
+                                   preparation.to_dict() if preparation else None,
+                                   overwrite=overwrite, protocol=protocol)
 
 
 def _resumed(path, steps: int | None = None, kind: str | None = None):
@@ -88,40 +107,40 @@ def _resumed(path, steps: int | None = None, kind: str | None = None):
             f"{str(path)!r} holds {protocol.get('kind') or 'a plain run'}, not "
             f"{kind or 'a plain run'}: continue it with the command that made it"
         )
-    writer, tissue, step, params, seed, t1_log = TrajectoryWriter.resume(path, steps)
+    stored = TrajectoryWriter.resume(path, steps)
     try:
-        config = RunConfig.from_dict(params)
-        counter = T1RateCounter.from_log(t1_log["time"], t1_log["cells"], tissue.n_cells,
+        config = RunConfig.from_dict(stored.params)
+        counter = T1RateCounter.from_log(stored.t1.time, stored.t1.cells, stored.tissue.n_cells,
                                          window=config.t1_window, t_start=0.0)
-        sim = _simulation(tissue, config, step=step, t1_counter=counter)
+        sim = simulation_from_config(stored.tissue, config, step=stored.step, t1_counter=counter)
     except BaseException:
-        writer.close()
+        stored.writer.close()
         raise
-    return writer, sim, config, protocol
+    return stored.writer, sim, config, protocol
 
 
-def start_run(config: RunConfig, out, progress: bool = True, overwrite: bool = False,
-              log=print) -> RunResult:
+def start_run(config: RunConfig, out, progress: bool = False, overwrite: bool = False,
+              log: Log = None) -> RunResult:
     """Build, prepare (periodic tissues, if ``config.prepare``) and run ``config`` to ``out``."""
     refuse_existing(out, overwrite)  # before the (slow) preparation
     config = with_seed(config)
     tissue, preparation = prepared_tissue(config, log)
-    sim = _simulation(tissue, config)
-    with TrajectoryWriter.create(out, tissue, sim.model, config.to_dict(), config.seed,
-                                 config.frame_every, preparation, overwrite=overwrite) as writer:
-        observables = sim.run(config.steps, writer=writer, progress=progress)
+    sim = simulation_from_config(tissue, config)
+    with _create(out, tissue, sim, config, preparation, overwrite) as writer:
+        observables = sim.run(config.steps, writers=[writer], progress=progress)
     return RunResult(str(out), config, observables, preparation)
 
 
-def resume_run(path, steps: int | None = None, progress: bool = True,
+def resume_run(path, steps: int | None = None, progress: bool = False,
                overrides: dict | None = None) -> RunResult:
     """Continue the run stored in ``path`` to ``steps`` total steps (default: its own).
 
     ``overrides`` may only repeat the stored values: a resumed run cannot change its
-    physics.  Returns the last observables.
+    physics.  Files of older versions, whose parameters have the keys of
+    :data:`vertexflow.config.LEGACY_KEYS`, resume too.
     """
     with open_trajectory(path) as traj:  # check before anything in the file changes
-        stored = traj.params
+        stored = RunConfig.from_dict(traj.params).to_dict()
     for key, value in (overrides or {}).items():
         if stored.get(key) != value:
             raise ParameterError(
@@ -130,13 +149,13 @@ def resume_run(path, steps: int | None = None, progress: bool = True,
             )
     writer, sim, config, _ = _resumed(path, steps)
     with writer:
-        observables = sim.run(config.steps - sim.step, writer=writer, progress=progress)
-    return RunResult(str(path), config, observables, {})
+        observables = sim.run(config.steps - sim.step, writers=[writer], progress=progress)
+    return RunResult(str(path), config, observables, None)
 
 
 # ---------------------------------------------------------------------- shear protocols
-def shear_source(source=None, config: RunConfig | None = None, progress: bool = True,
-                 log=print):
+def shear_source(source=None, config: RunConfig | None = None, progress: bool = False,
+                 log: Log = None):
     """The relaxed state a shear protocol starts from, as ``(tissue, config, preparation)``.
 
     ``source``: a trajectory file, whose last frame and parameters are used; otherwise
@@ -145,123 +164,108 @@ def shear_source(source=None, config: RunConfig | None = None, progress: bool = 
     """
     if source is not None:
         with open_trajectory(source) as traj:
-            tissue, preparation = traj.frame(-1), traj.preparation
+            tissue = traj.frame(-1)
             config = RunConfig.from_dict(traj.params)
-        if not tissue.box.periodic:
-            raise ParameterError("shearing needs a periodic box; a single free cell has none")
+            preparation = (PreparationReport.from_dict(traj.preparation)
+                           if traj.preparation else None)
+    else:
+        config = with_seed(config or RunConfig())
+        tissue = None
+    if not builder(config.init).periodic:
+        raise ParameterError(f"shearing needs a periodic box; init = {config.init!r} has none "
+                             "(use --init hexagonal or voronoi)")
+    if source is not None:
         return tissue, config, preparation
-    config = with_seed(config or RunConfig())
-    if config.init == "single":
-        raise ParameterError("shearing needs a periodic box; a single free cell has none")
-    tissue, preparation = prepared_tissue(config, log)
+    tissue, preparation = prepared_tissue(config, log, progress)
     if config.steps:
-        log(f"relaxing the new tissue for {config.steps} steps before shearing")
-        _simulation(tissue, config).run(config.steps, progress=progress)
+        _say(log, f"relaxing the new tissue for {config.steps} steps before shearing")
+        simulation_from_config(tissue, config).run(config.steps, progress=progress)
     return tissue, config, preparation
 
 
-def run_step_shear(source=None, config: RunConfig | None = None, strain: float = 0.01,
-                   relax: float = 100.0, window: float = 100.0, out=None,
-                   progress: bool = True, overwrite: bool = False, log=print):
+def run_step_shear(source=None, config: RunConfig | None = None,
+                   strain: float = defaults.SHEAR_STRAIN, relax: float = defaults.SHEAR_RELAX,
+                   window: float = defaults.SHEAR_WINDOW, out=None, progress: bool = False,
+                   overwrite: bool = False, log: Log = None) -> StepShearResult:
     """:func:`vertexflow.rheology.step_shear` from a file or new parameters; the stress
     time series goes to ``out`` (a trajectory) if given.  Time restarts at 0."""
     tissue, config, preparation = shear_source(source, config, progress, log)
-    sim = _simulation(tissue, config)
+    sim = simulation_from_config(tissue, config)
     protocol = {"kind": "shear_step", "strain": strain, "relax": relax, "window": window,
                 "source": None if source is None else str(source)}
     if out is None:
         return step_shear(sim, strain, relax, window, progress=progress)
-    with TrajectoryWriter.create(out, tissue, sim.model, config.to_dict(), config.seed,
-                                 config.frame_every, preparation, overwrite, protocol) as writer:
-        return step_shear(sim, strain, relax, window, writer=writer, progress=progress)
+    with _create(out, tissue, sim, config, preparation, overwrite, protocol) as writer:
+        return step_shear(sim, strain, relax, window, writers=[writer], progress=progress)
 
 
-def run_ramp(source=None, config: RunConfig | None = None, strain_step: float = 0.01,
-             relax: float = 100.0, max_strain: float = 3.0, out=None, progress: bool = True,
-             overwrite: bool = False, log=print):
+def run_shear_ramp(source=None, config: RunConfig | None = None,
+                   strain_step: float = defaults.SHEAR_STRAIN_STEP,
+                   relax: float = defaults.SHEAR_RELAX,
+                   max_strain: float = defaults.SHEAR_MAX_STRAIN, out=None,
+                   progress: bool = False, overwrite: bool = False, log: Log = None) -> RampResult:
     """:func:`vertexflow.rheology.ramp_shear` from a file or new parameters, written to the
     trajectory ``out`` with one record and one frame per strain step (so that
-    :func:`resume_ramp` can continue it).  Time restarts at 0."""
+    :func:`resume_shear_ramp` can continue it).  Time restarts at 0."""
     tissue, config, preparation = shear_source(source, config, progress, log)
     relax_steps = max(1, int(round(relax / config.dt)))
     config = config.replace(record_every=relax_steps, frame_every=relax_steps,
                             steps=relax_steps * int(round(max_strain / strain_step)))
-    sim = _simulation(tissue, config)
+    sim = simulation_from_config(tissue, config)
     protocol = {"kind": "shear_ramp", "strain_step": strain_step, "relax": relax,
                 "max_strain": max_strain, "source": None if source is None else str(source)}
     if out is None:
         return ramp_shear(sim, strain_step, relax, max_strain, progress=progress)
-    with TrajectoryWriter.create(out, tissue, sim.model, config.to_dict(), config.seed,
-                                 config.frame_every, preparation, overwrite, protocol) as writer:
-        return ramp_shear(sim, strain_step, relax, max_strain, writer=writer, progress=progress)
+    with _create(out, tissue, sim, config, preparation, overwrite, protocol) as writer:
+        return ramp_shear(sim, strain_step, relax, max_strain, writers=[writer],
+                          progress=progress)
 
 
-def resume_ramp(path, progress: bool = True):
+def resume_shear_ramp(path, progress: bool = False) -> RampResult:
     """Continue the interrupted shear ramp stored in ``path`` to its maximal strain."""
     writer, sim, config, protocol = _resumed(path, kind="shear_ramp")
     with writer:
         curve = (writer.series("strain"), writer.series("stress")[:, 0, 1], writer.series("n_T1"))
         return ramp_shear(sim, protocol["strain_step"], protocol["relax"], protocol["max_strain"],
-                          writer=writer, progress=progress, curve=curve)
+                          writers=[writer], progress=progress, curve=curve)
 
 
 # ---------------------------------------------------------------------- activity ramp
-def activity_betas(beta_start: float, beta_end: float, dbeta: float) -> np.ndarray:
-    """beta_start, beta_start + dbeta, ... up to beta_end (included within rounding)."""
-    if not dbeta > 0 or beta_end < beta_start:
-        raise ParameterError(
-            f"beta from {beta_start} to {beta_end} in steps of {dbeta}: expected dbeta > 0 "
-            "and beta_end >= beta_start"
-        )
-    n = int(np.floor((beta_end - beta_start) / dbeta + 1e-9)) + 1
-    return beta_start + dbeta * np.arange(n)
-
-
-def _activity_loop(sim, writer, betas, relax_steps: int, progress: bool) -> dict:
-    """Run the ramp from ``sim.step``: beta_k = betas[step // relax_steps]."""
-    total = relax_steps * len(betas)
-    obs = None
-    while sim.step < total:
-        k = sim.step // relax_steps
-        sim.set_beta(float(betas[k]))
-        if progress:
-            print(f"beta = {betas[k]:.4f} ({k + 1}/{len(betas)})", flush=True)
-        obs = sim.run(min((k + 1) * relax_steps, total) - sim.step, writer=writer,
-                      progress=progress)
-    return obs if obs is not None else sim.measure()
-
-
-def run_activity_ramp(config: RunConfig, out, beta_start: float = 0.17, beta_end: float = 0.5,
-                      dbeta: float = 0.003, t_relax: float = 1000.0, progress: bool = True,
-                      overwrite: bool = False, log=print) -> RunResult:
+def run_activity_ramp(config: RunConfig, out, beta_start: float = defaults.RAMP_BETA_START,
+                      beta_end: float = defaults.RAMP_BETA_END,
+                      dbeta: float = defaults.RAMP_DBETA, t_relax: float = defaults.RAMP_T_RELAX,
+                      progress: bool = False, overwrite: bool = False,
+                      log: Log = None) -> RunResult:
     """The activity ramp of Movie S1: beta raised by ``dbeta`` from ``beta_start`` to
     ``beta_end``, relaxing ``t_relax`` after each step, all in one trajectory (the
-    recorded ``beta`` series says which beta every record has).  ``config.steps`` is
-    replaced by the ramp's length."""
+    recorded ``beta`` series says which beta every record has).  ``config.beta`` and
+    ``config.steps`` are replaced by the ramp's first beta and its length."""
     betas = activity_betas(beta_start, beta_end, dbeta)
     relax_steps = max(1, int(round(t_relax / config.dt)))
     if relax_steps % config.record_every:
         raise ParameterError(
             f"t_relax = {t_relax} is {relax_steps} steps, not a multiple of record_every = "
-            f"{config.record_every}"
+            f"{config.record_every}; choose t_relax or --record-every so that it is"
         )
-    config = config.replace(beta=float(betas[0]), steps=relax_steps * len(betas))
+    ramp = ActivityRamp(betas, relax_steps)
+    config = config.replace(beta=float(betas[0]), steps=ramp.n_steps)
     protocol = {"kind": "activity_ramp", "beta_start": beta_start, "beta_end": beta_end,
                 "dbeta": dbeta, "t_relax": t_relax, "relax_steps": relax_steps}
     refuse_existing(out, overwrite)
     config = with_seed(config)
     tissue, preparation = prepared_tissue(config, log)
-    sim = _simulation(tissue, config)
-    with TrajectoryWriter.create(out, tissue, sim.model, config.to_dict(), config.seed,
-                                 config.frame_every, preparation, overwrite, protocol) as writer:
-        obs = _activity_loop(sim, writer, betas, relax_steps, progress)
+    sim = simulation_from_config(tissue, config)
+    with _create(out, tissue, sim, config, preparation, overwrite, protocol) as writer:
+        obs = sim.run(ramp.n_steps, writers=[writer], updaters=[ramp], progress=progress)
     return RunResult(str(out), config, obs, preparation)
 
 
-def resume_activity_ramp(path, progress: bool = True) -> RunResult:
+def resume_activity_ramp(path, progress: bool = False) -> RunResult:
     """Continue an interrupted activity ramp stored in ``path``."""
     writer, sim, config, protocol = _resumed(path, kind="activity_ramp")
+    ramp = ActivityRamp(activity_betas(protocol["beta_start"], protocol["beta_end"],
+                                       protocol["dbeta"]), protocol["relax_steps"])
     with writer:
-        betas = activity_betas(protocol["beta_start"], protocol["beta_end"], protocol["dbeta"])
-        obs = _activity_loop(sim, writer, betas, protocol["relax_steps"], progress)
-    return RunResult(str(path), config, obs, {})
+        obs = sim.run(max(0, ramp.n_steps - sim.step), writers=[writer], updaters=[ramp],
+                      progress=progress)
+    return RunResult(str(path), config, obs, None)

@@ -1,0 +1,67 @@
+"""Every numba kernel of vertexflow, in one place, over flat arrays and scalars.
+
+Kernels are module-level ``@njit(cache=True)`` functions; the public functions of the
+rooms above (``mesh``, ``physics``, ``analysis``, ``dynamics``) validate their input and
+call them.  Box maths (:mod:`.box`) is here too, so that every kernel sees periodicity
+through the same two functions.
+
+Numba keys a cached kernel on its own source file only, so an edit to a kernel that
+another file inlines or calls would leave stale compiled code behind.  At import, this
+package therefore hashes the sources of all kernel files and, when the hash differs from
+the one stored with the cache, deletes the cache files (``*.nbi``, ``*.nbc``) of this
+package before any kernel is loaded: after an edit, everything recompiles once.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+_HERE = Path(__file__).resolve().parent
+_STAMP = "kernels.sha256"
+
+
+def _cache_dirs() -> list[Path]:
+    """Where numba keeps the compiled kernels of this package: next to the sources, or
+    under ``NUMBA_CACHE_DIR`` when that is set (then mirroring the source path)."""
+    dirs = [_HERE / "__pycache__"]
+    root = os.environ.get("NUMBA_CACHE_DIR")
+    if root:
+        dirs.append(Path(root) / _HERE.relative_to(_HERE.anchor))
+    return dirs
+
+
+def source_hash() -> str:
+    """SHA-256 over the names and contents of every kernel source file."""
+    digest = hashlib.sha256()
+    for path in sorted(_HERE.glob("*.py")):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def invalidate_stale_cache() -> bool:
+    """Delete the cached kernels if the kernel sources changed since they were compiled;
+    return whether anything was deleted.  A cache folder that cannot be written (a
+    read-only installation) is left as it is: numba then keeps its cache elsewhere."""
+    current = source_hash()
+    removed = False
+    for folder in _cache_dirs():
+        stamp = folder / _STAMP
+        try:
+            if stamp.exists() and stamp.read_text() == current:
+                continue
+            for cached in list(folder.glob("*.nbi")) + list(folder.glob("*.nbc")):
+                cached.unlink(missing_ok=True)
+                removed = True
+            folder.mkdir(parents=True, exist_ok=True)
+            tmp = folder / f"{_STAMP}.{os.getpid()}"
+            tmp.write_text(current)
+            os.replace(tmp, stamp)  # atomic: parallel workers never see half a stamp
+        except OSError:
+            continue
+    return removed
+
+
+invalidate_stale_cache()

@@ -1,0 +1,87 @@
+"""Force kernels: the one force rule of docs/model.md, "Forces", and the energy.
+
+``params`` is the float64 vector ``[K_A, A0, K_P, P0, beta]``
+(:attr:`vertexflow.physics.VertexModel.params`); the constants below index it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, uint64
+
+
+#: Index of each model parameter in the float64 vector the kernels receive.
+K_A, A0, K_P, P0, BETA = range(5)
+
+
+@njit(cache=True, error_model="numpy")
+def model_cell_coefficients(area, perimeter, q_active, params, area_stress, tension):
+    """Fill ``area_stress`` (C, 3) = (xx, xy, yy) of ``K_A (A - A0) I - beta Q`` and
+    ``tension`` (C,) = ``K_P (P - P0)`` for the parameter vector ``params``."""
+    for c in range(area.shape[0]):
+        pressure = params[K_A] * (area[c] - params[A0])
+        area_stress[c, 0] = pressure - params[BETA] * q_active[c, 0]
+        area_stress[c, 1] = -params[BETA] * q_active[c, 1]
+        area_stress[c, 2] = pressure + params[BETA] * q_active[c, 0]
+        tension[c] = params[K_P] * (perimeter[c] - params[P0])
+
+
+@njit(cache=True, error_model="numpy")
+def distribute_forces(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_inv,
+                      area_stress, tension, forces):
+    """Overwrite ``forces`` (V, 2) with ``F_i = -sum_J [Sigma_J . dA_J/dr_i + T_J dP_J/dr_i]``.
+
+    Evaluated edge by edge: for the edge i -> j (vector e, unit vector t) with cell 1 on
+    its left and cell 2 on its right (a missing cell counts as Sigma = 0, T = 0),
+
+        F_i += -(Sigma_1 - Sigma_2) . perp(e)/2 + (T_1 + T_2) t,
+        F_j += -(Sigma_1 - Sigma_2) . perp(e)/2 - (T_1 + T_2) t,
+
+    with perp(e) = (e_y, -e_x).  This is the per-vertex rule above regrouped: each edge
+    enters dA/dr of both its end vertices with perp(e)/2 and dP/dr with -+t.
+    """
+    forces[:, :] = 0.0
+    for k in range(edges.shape[0]):
+        h = uint64(edges[k])
+        c1 = he_cell[h]
+        c2 = he_cell[uint64(he_twin[h])]
+        sxx = 0.0
+        sxy = 0.0
+        syy = 0.0
+        tt = 0.0
+        if c1 >= 0:
+            u1 = uint64(c1)
+            sxx = area_stress[u1, 0]
+            sxy = area_stress[u1, 1]
+            syy = area_stress[u1, 2]
+            tt = tension[u1]
+        if c2 >= 0:
+            u2 = uint64(c2)
+            sxx -= area_stress[u2, 0]
+            sxy -= area_stress[u2, 1]
+            syy -= area_stress[u2, 2]
+            tt += tension[u2]
+        ex = edge_vec[h, 0]
+        ey = edge_vec[h, 1]
+        inv = edge_inv[h]
+        # -(Sigma_1 - Sigma_2) . perp(e)/2 with perp(e) = (ey, -ex)
+        ax = -0.5 * (sxx * ey - sxy * ex)
+        ay = -0.5 * (sxy * ey - syy * ex)
+        tx = tt * ex * inv
+        ty = tt * ey * inv
+        i = uint64(he_src[h])
+        j = uint64(he_tgt[h])
+        forces[i, 0] += ax + tx
+        forces[i, 1] += ay + ty
+        forces[j, 0] += ax - tx
+        forces[j, 1] += ay - ty
+
+
+@njit(cache=True, error_model="numpy")
+def energy_kernel(area, perimeter, params):
+    """``E = sum_J K_A/2 (A_J - A0)^2 + K_P/2 (P_J - P0)^2`` (units of K_A A0^2)."""
+    e = 0.0
+    for c in range(area.shape[0]):
+        e += 0.5 * params[K_A] * (area[c] - params[A0]) ** 2
+        e += 0.5 * params[K_P] * (perimeter[c] - params[P0]) ** 2
+    return e

@@ -1,0 +1,317 @@
+"""Geometry kernels: edge vectors, areas, perimeters, centres, shape tensors, polygons.
+
+:func:`edge_vectors_kernel` takes every edge vector once as the minimum image (through
+the box) of ``r[tgt] - r[src]``, and :func:`cell_shape_kernel` walks each cell's boundary,
+unwrapping its vertices by summing these vectors from its first vertex, so cells crossing
+the periodic boundary are handled exactly.  The shape tensors are those of docs/model.md,
+"Shape tensors" (codes 0 edge, 1 vertex inertia, 2 area inertia); Q is symmetric and
+traceless, so only ``(Q_xx, Q_xy)`` is stored.  The hot kernels cast indices to ``uint64``
+so that numba emits no negative-index wraparound (about 40% faster on the edge pass).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, uint64
+
+from .box import min_image, wrap
+
+@njit(cache=True, error_model="numpy")
+def update_edge(positions, he_src, he_tgt, he_twin, h, box, edge_vec, edge_len, edge_inv):
+    """Store the vector, length and inverse length of half-edge ``h`` and its twin;
+    return the length."""
+    t = uint64(he_twin[h])
+    s = uint64(he_src[h])
+    e = uint64(he_tgt[h])
+    dx, dy = min_image(positions[e, 0] - positions[s, 0], positions[e, 1] - positions[s, 1], box)
+    length = np.sqrt(dx * dx + dy * dy)
+    inv = 1.0 / length
+    edge_vec[h, 0] = dx
+    edge_vec[h, 1] = dy
+    edge_vec[t, 0] = -dx
+    edge_vec[t, 1] = -dy
+    edge_len[h] = length
+    edge_len[t] = length
+    edge_inv[h] = inv
+    edge_inv[t] = inv
+    return length
+
+
+@njit(cache=True, error_model="numpy")
+def edge_vectors_kernel(positions, he_src, he_tgt, he_twin, edges, box,
+                        edge_vec, edge_len, edge_inv, short):
+    """Minimum-image vector ``r[tgt] - r[src]``, length and inverse length of every edge.
+
+    ``edges`` lists one half-edge of each edge (``h < twin[h]``); its twin gets the
+    opposite vector.  One pass over edges, so each square root is taken once.  Returns
+    the number of edges shorter than ``short`` (the T1 threshold; 0 counts none), so
+    that the time step skips the T1 sweep when there is nothing to flip.
+    """
+    n_short = 0
+    for k in range(edges.shape[0]):
+        if update_edge(positions, he_src, he_tgt, he_twin, uint64(edges[k]), box,
+                       edge_vec, edge_len, edge_inv) < short:
+            n_short += 1
+    return n_short
+
+
+@njit(cache=True, error_model="numpy")
+def _inertia_q(edge_vec, he_next, h0, shape_code, area):
+    """(Q_xx, Q_xy) of the vertex-inertia (code 1) or area-inertia (code 2) tensor of the
+    cell whose boundary starts at ``h0``; ``area`` is its signed area."""
+    ox = 0.0
+    oy = 0.0
+    n = 0
+    mx = 0.0
+    my = 0.0
+    mxx = 0.0
+    mxy = 0.0
+    myy = 0.0
+    cxn = 0.0
+    cyn = 0.0
+    ixx = 0.0
+    ixy = 0.0
+    iyy = 0.0
+    h = h0
+    while True:
+        nx = ox + edge_vec[h, 0]
+        ny = oy + edge_vec[h, 1]
+        cross = ox * ny - nx * oy
+        mx += ox
+        my += oy
+        mxx += ox * ox
+        mxy += ox * oy
+        myy += oy * oy
+        cxn += (ox + nx) * cross
+        cyn += (oy + ny) * cross
+        ixx += (ox * ox + ox * nx + nx * nx) * cross
+        iyy += (oy * oy + oy * ny + ny * ny) * cross
+        ixy += (ox * ny + 2.0 * ox * oy + 2.0 * nx * ny + nx * oy) * cross
+        ox = nx
+        oy = ny
+        n += 1
+        h = uint64(he_next[h])
+        if h == h0:
+            break
+    if shape_code == 1:  # M = sum rho rho about the vertex mean; Q = 1/2 (M/trM - I/2)
+        mx /= n
+        my /= n
+        mxx -= n * mx * mx
+        mxy -= n * mx * my
+        myy -= n * my * my
+        tr = mxx + myy
+        return 0.5 * (mxx / tr - 0.5), 0.5 * mxy / tr
+    # J = int r r about the centroid; M = tr(J) I - J, so Q = 5/8 (I/2 - M/trM) = 5/8 (J/trJ - I/2)
+    cx = cxn / (6.0 * area)
+    cy = cyn / (6.0 * area)
+    jxx = ixx / 12.0 - area * cx * cx
+    jyy = iyy / 12.0 - area * cy * cy
+    jxy = ixy / 24.0 - area * cx * cy
+    tr = jxx + jyy
+    return 0.625 * (jxx / tr - 0.5), 0.625 * jxy / tr
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _edge_shape(he_next, cell_he, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, c):
+    """Area, perimeter and edge shape tensor of cell ``c`` (the hot part of the walk);
+    returns whether the signed area is positive and finite."""
+    h0 = uint64(cell_he[c])
+    ox = 0.0
+    oy = 0.0
+    a2 = 0.0
+    per = 0.0
+    sxx = 0.0
+    sxy = 0.0
+    h = h0
+    while True:
+        dx = edge_vec[h, 0]
+        dy = edge_vec[h, 1]
+        inv = edge_inv[h]
+        nx = ox + dx
+        ny = oy + dy
+        a2 += ox * ny - nx * oy
+        per += edge_len[h]
+        sxx += dx * dx * inv
+        sxy += dx * dy * inv
+        ox = nx
+        oy = ny
+        h = uint64(he_next[h])
+        if h == h0:
+            break
+    a = 0.5 * a2
+    area[c] = a
+    perimeter[c] = per
+    inv_per = 1.0 / per
+    q_edge[c, 0] = sxx * inv_per - 0.5
+    q_edge[c, 1] = sxy * inv_per
+    return a > 0.0 and np.isfinite(a) and np.isfinite(per)
+
+
+@njit(cache=True, error_model="numpy")
+def _centre(positions, he_src, he_next, cell_he, box, edge_vec, c):
+    """Vertex mean of cell ``c``, wrapped into the box."""
+    h0 = uint64(cell_he[c])
+    ox = 0.0
+    oy = 0.0
+    mx = 0.0
+    my = 0.0
+    n = 0
+    h = h0
+    while True:
+        mx += ox
+        my += oy
+        ox += edge_vec[h, 0]
+        oy += edge_vec[h, 1]
+        n += 1
+        h = uint64(he_next[h])
+        if h == h0:
+            break
+    s0 = uint64(he_src[h0])
+    return wrap(positions[s0, 0] + mx / n, positions[s0, 1] + my / n, box)
+
+
+@njit(cache=True, error_model="numpy")
+def _cell_extras(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
+                 edge_vec, area, q_edge, q_active, centre, c):
+    """The centre (if ``with_centre``) and the active shape tensor of cell ``c``."""
+    if with_centre:
+        centre[c, 0], centre[c, 1] = _centre(positions, he_src, he_next, cell_he, box, edge_vec, c)
+    if shape_code == 0:
+        q_active[c, 0] = q_edge[c, 0]
+        q_active[c, 1] = q_edge[c, 1]
+    else:
+        q_active[c, 0], q_active[c, 1] = _inertia_q(edge_vec, he_next, uint64(cell_he[c]),
+                                                    shape_code, area[c])
+
+
+@njit(cache=True, error_model="numpy")
+def update_cell(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
+                edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre, c):
+    """Fill the outputs of :func:`cell_shape_kernel` for cell ``c`` alone; return whether
+    its signed area is positive and finite."""
+    ok = _edge_shape(he_next, cell_he, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, c)
+    _cell_extras(positions, he_src, he_next, cell_he, box, shape_code, with_centre, edge_vec,
+                 area, q_edge, q_active, centre, c)
+    return ok
+
+
+@njit(cache=True, error_model="numpy")
+def cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
+                      edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre):
+    """Walk every cell over the edge vectors; fill the per-cell outputs.
+
+    Outputs: ``area``, ``perimeter`` (C,); ``q_edge`` (C, 2) the edge shape tensor
+    (Q_xx, Q_xy); ``q_active`` (C, 2) the tensor of ``shape_code`` (0 edge, 1 vertex
+    inertia, 2 area inertia); ``centre`` (C, 2) the vertex mean wrapped into the box
+    (filled only if ``with_centre``: the time step does not need it).  Vertices are
+    unwrapped by summing edge vectors from the cell's first vertex.  The centres and
+    inertia tensors take walks of their own, so that the default walk stays tight.
+    Returns the first cell whose signed area is not positive and finite (inverted,
+    degenerate or NaN), or -1; all cells are computed either way.
+    """
+    n_cells = cell_he.shape[0]
+    bad = -1
+    for ci in range(n_cells):
+        c = uint64(ci)
+        if not _edge_shape(he_next, cell_he, edge_vec, edge_len, edge_inv, area, perimeter,
+                           q_edge, c) and bad < 0:
+            bad = ci
+    # per-cell calls pass every array argument, so they are kept out of the default path
+    if with_centre:
+        for ci in range(n_cells):
+            c = uint64(ci)
+            centre[c, 0], centre[c, 1] = _centre(positions, he_src, he_next, cell_he, box,
+                                                 edge_vec, c)
+    if shape_code == 0:
+        q_active[:, :] = q_edge
+    else:
+        for ci in range(n_cells):
+            c = uint64(ci)
+            q_active[c, 0], q_active[c, 1] = _inertia_q(edge_vec, he_next, uint64(cell_he[c]),
+                                                        shape_code, area[c])
+    return bad
+
+
+@njit(cache=True, error_model="numpy")
+def geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges, box, shape_code,
+                    with_centre, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
+                    centre, short):
+    """:func:`edge_vectors_kernel` then :func:`cell_shape_kernel`.
+
+    Returns ``(bad, n_short)``: the first bad cell or -1, and the number of edges shorter
+    than ``short``."""
+    n_short = edge_vectors_kernel(positions, he_src, he_tgt, he_twin, edges, box, edge_vec,
+                                  edge_len, edge_inv, short)
+    bad = cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
+                             edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre)
+    return bad, n_short
+
+
+@njit(cache=True, error_model="numpy")
+def refresh_around(positions, he_src, he_tgt, he_next, he_prev, he_twin, he_cell, cell_he, box,
+                   shape_code, with_centre, half_edges, edge_vec, edge_len, edge_inv, area,
+                   perimeter, q_edge, q_active, centre):
+    """Recompute the geometry near the end vertices of ``half_edges`` only.
+
+    After T1 flips only the edges at the two vertices of each flipped edge and the cells
+    around them change; this updates exactly those (first the edges, then the cells).
+    Returns the first bad cell among them or -1.
+    """
+    for k in range(half_edges.shape[0]):
+        for start in (uint64(half_edges[k]), uint64(he_twin[half_edges[k]])):
+            g = start
+            while True:  # the half-edges leaving this vertex
+                update_edge(positions, he_src, he_tgt, he_twin, g, box, edge_vec, edge_len, edge_inv)
+                g = uint64(he_twin[he_prev[g]])
+                if g == start:
+                    break
+    bad = -1
+    for k in range(half_edges.shape[0]):
+        for start in (uint64(half_edges[k]), uint64(he_twin[half_edges[k]])):
+            g = start
+            while True:
+                c = he_cell[g]
+                if c >= 0 and not update_cell(positions, he_src, he_next, cell_he, box, shape_code,
+                                              with_centre, edge_vec, edge_len, edge_inv, area,
+                                              perimeter, q_edge, q_active, centre, uint64(c)):
+                    if bad < 0:
+                        bad = c
+                g = uint64(he_twin[he_prev[g]])
+                if g == start:
+                    break
+    return bad
+
+
+
+@njit(cache=True, error_model="numpy")
+def _polygons_kernel(positions, he_src, he_next, cell_he, edge_vec, centre, points, offsets,
+                     order):
+    k = 0
+    for c in range(cell_he.shape[0]):
+        offsets[c] = k
+        h0 = cell_he[c]
+        start = k
+        x = 0.0
+        y = 0.0
+        h = h0
+        while True:
+            points[k, 0] = x
+            points[k, 1] = y
+            order[k] = h
+            x += edge_vec[h, 0]
+            y += edge_vec[h, 1]
+            k += 1
+            h = he_next[h]
+            if h == h0:
+                break
+        mx = 0.0
+        my = 0.0
+        for j in range(start, k):
+            mx += points[j, 0]
+            my += points[j, 1]
+        mx /= k - start
+        my /= k - start
+        for j in range(start, k):  # place the polygon around its (wrapped) vertex mean
+            points[j, 0] += centre[c, 0] - mx
+            points[j, 1] += centre[c, 1] - my
+    offsets[cell_he.shape[0]] = k

@@ -1,0 +1,78 @@
+"""The time step: overdamped explicit Euler with T1 transitions, as one numba kernel.
+
+One step from step s to s + 1 (docs/model.md, "Dynamics", ``gamma dr_i/dt = F_i``):
+
+1. geometry at r(s): edge vectors, areas, perimeters, shape tensors;
+   a cell with non-positive or non-finite area stops the run (status ``BAD_CELL``);
+2. T1 sweep, if any edge is shorter than Delta_T1: the T1 rule (``t1_rule``, a code of
+   :data:`vertexflow.physics.t1.T1_RULES`) is applied to every eligible such edge, each
+   flip made is logged with step s, and the geometry around it is recomputed;
+3. forces ``F_i = -dE/dr_i + beta sum_J Q_J . dA_J/dr_i``;
+4. ``r(s + 1) = r(s) + (dt / gamma) F``; under a shear rate, the box strain and the
+   vertices then move affinely by ``rate * dt`` (supplement Sec. I.C).
+
+:func:`advance` runs many steps without returning to Python; it returns early when
+the flip log is half full so that Python can drain it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .forces import distribute_forces, model_cell_coefficients
+from .geometry import geometry_kernel
+from .t1 import t1_sweep
+
+#: Status codes returned by :func:`advance`.
+OK, BAD_CELL, LOG_FULL = 0, 1, 2
+
+
+@njit(cache=True, error_model="numpy")
+def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges, box,
+            params, shape_code, dt_over_gamma, strain_step, n_steps, t1_rule, t1_threshold,
+            t1_new_length,
+            edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre,
+            area_stress, tension, forces,
+            log_edge, log_cells, log_xy, log_step, n_logged, first_step):
+    """Advance ``n_steps`` steps in place.  Returns ``(steps_done, status, cell, n_logged)``.
+
+    ``status`` is ``OK``, ``BAD_CELL`` (``cell`` is the offending cell; the positions are
+    those at the start of the failing step) or ``LOG_FULL``.  Flips are appended to the
+    log arrays from index ``n_logged`` with their global step ``first_step + k``.
+    ``forces`` holds the forces of the last completed step.  A nonzero ``strain_step``
+    shears the box continuously: after every step the Lees-Edwards strain ``box[2]``
+    grows by it and every vertex moves affinely, ``x += strain_step * y``.
+    """
+    capacity = log_edge.shape[0]
+    n_verts = positions.shape[0]
+    for k in range(n_steps):
+        bad, n_short = geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges,
+                                       box, shape_code, False, edge_vec, edge_len, edge_inv, area,
+                                       perimeter, q_edge, q_active, centre, t1_threshold)
+        if bad >= 0:
+            return k, BAD_CELL, bad, n_logged
+        if n_short > 0:
+            n_before = n_logged
+            n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev,
+                                     he_twin, cell_he, edges, box, t1_rule, t1_threshold,
+                                     t1_new_length, params, shape_code, edge_vec, edge_len,
+                                     edge_inv, area, perimeter, q_edge, q_active, centre,
+                                     log_edge, log_cells, log_xy, n_logged)
+            for j in range(n_before, n_logged):
+                log_step[j] = first_step + k
+            if bad >= 0:
+                return k, BAD_CELL, bad, n_logged
+        model_cell_coefficients(area, perimeter, q_active, params, area_stress, tension)
+        distribute_forces(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_inv,
+                          area_stress, tension, forces)
+        for i in range(n_verts):
+            positions[i, 0] += dt_over_gamma * forces[i, 0]
+            positions[i, 1] += dt_over_gamma * forces[i, 1]
+        if strain_step != 0.0:
+            for i in range(n_verts):
+                positions[i, 0] += strain_step * positions[i, 1]
+            box[2] += strain_step
+        if 2 * n_logged >= capacity:
+            return k + 1, LOG_FULL, -1, n_logged
+    return n_steps, OK, -1, n_logged

@@ -1,0 +1,357 @@
+"""T1 kernels: eligibility, the flip itself, and the sweep that applies a T1 rule
+(docs/model.md, "T1 transitions"; the rules are described in
+:mod:`vertexflow.physics.t1`)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .box import min_image, wrap
+from .forces import A0, BETA, K_A, K_P, P0
+from .geometry import refresh_around
+
+#: Columns of the flip log kept by the kernels: half-edge, four cells, midpoint x, y.
+LOG_CELLS = 4
+
+#: Integer codes of the T1 rules (names in :data:`vertexflow.physics.t1.T1_RULES`).
+FIXED, DOUBLE, LENGTHENING, ENERGY = range(4)
+
+
+@njit(cache=True, error_model="numpy")
+def _rotate(he_twin, he_prev, h):
+    """The next half-edge leaving the source of ``h``, turning clockwise."""
+    return he_twin[he_prev[h]]
+
+
+@njit(cache=True, error_model="numpy")
+def _is_three_fold(he_twin, he_prev, h):
+    g1 = _rotate(he_twin, he_prev, h)
+    if g1 == h:
+        return False
+    g2 = _rotate(he_twin, he_prev, g1)
+    if g2 == h:
+        return False
+    return _rotate(he_twin, he_prev, g2) == h
+
+
+@njit(cache=True, error_model="numpy")
+def _n_sides(he_next, h):
+    n = 1
+    g = he_next[h]
+    while g != h:
+        n += 1
+        g = he_next[g]
+    return n
+
+
+@njit(cache=True, error_model="numpy")
+def _smallest_in_cycle(he_next, h):
+    """The smallest half-edge index of the ``next``-cycle through ``h``."""
+    best = h
+    g = he_next[h]
+    while g != h:
+        if g < best:
+            best = g
+        g = he_next[g]
+    return best
+
+
+@njit(cache=True, error_model="numpy")
+def t1_cells(he_cell, he_next, he_prev, he_twin, h):
+    """The cells (C1, C2, C3, C4) of a flip of ``h``: C1, C2 lose the edge, C3, C4 gain it."""
+    t = he_twin[h]
+    return (he_cell[h], he_cell[t], he_cell[he_twin[he_prev[h]]], he_cell[he_twin[he_next[h]]])
+
+
+@njit(cache=True, error_model="numpy")
+def can_flip(he_cell, he_next, he_prev, he_twin, h):
+    """Whether the edge of half-edge ``h`` may be flipped (see the module docstring)."""
+    c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
+    if c1 < 0 or c2 < 0 or c3 < 0 or c4 < 0:
+        return False
+    if c1 == c2 or c1 == c3 or c1 == c4 or c2 == c3 or c2 == c4 or c3 == c4:
+        return False
+    t = he_twin[h]
+    if not (_is_three_fold(he_twin, he_prev, h) and _is_three_fold(he_twin, he_prev, t)):
+        return False
+    return _n_sides(he_next, h) > 3 and _n_sides(he_next, t) > 3
+
+
+@njit(cache=True, error_model="numpy")
+def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he,
+              box, h, new_length):
+    """Flip the edge of half-edge ``h`` (no eligibility check: see :func:`can_flip`).
+
+    The edge is rotated by +90 degrees about its midpoint (vertex a moves towards C1)
+    and given length ``new_length``; both vertices are wrapped into the box.
+    Returns the midpoint ``(x, y)``.
+    """
+    t = he_twin[h]
+    a = he_src[h]
+    b = he_tgt[h]
+    c1 = he_cell[h]
+    c2 = he_cell[t]
+    p1 = he_prev[h]
+    n1 = he_next[h]
+    p2 = he_prev[t]
+    n2 = he_next[t]
+    u = he_twin[n2]  # y -> a, in C3
+    v = he_twin[p1]  # a -> x, in C3
+    s = he_twin[n1]  # z -> b, in C4
+    w = he_twin[p2]  # b -> w, in C4
+    c3 = he_cell[v]
+    c4 = he_cell[s]
+    # geometry: rotate the edge about its midpoint, vertex a towards C1
+    dx, dy = min_image(positions[b, 0] - positions[a, 0], positions[b, 1] - positions[a, 1], box)
+    mx = positions[a, 0] + 0.5 * dx
+    my = positions[a, 1] + 0.5 * dy
+    # side of C1 from the neighbours: (x + z) - (y + w), relative to the midpoint
+    sx = 0.0
+    sy = 0.0
+    for k in range(4):
+        g = p1 if k == 0 else (n1 if k == 1 else (p2 if k == 2 else n2))
+        far = he_src[g] if k == 0 or k == 2 else he_tgt[g]
+        ox, oy = min_image(positions[far, 0] - mx, positions[far, 1] - my, box)
+        if k < 2:
+            sx += ox
+            sy += oy
+        else:
+            sx -= ox
+            sy -= oy
+    length = np.sqrt(dx * dx + dy * dy)
+    if length > 0.0:
+        px = -dy / length
+        py = dx / length
+        if px * sx + py * sy < 0.0:  # the edge has turned through zero length
+            px = -px
+            py = -py
+    else:
+        norm = np.sqrt(sx * sx + sy * sy)
+        px = sx / norm
+        py = sy / norm
+    half = 0.5 * new_length
+    positions[a, 0], positions[a, 1] = wrap(mx + half * px, my + half * py, box)
+    positions[b, 0], positions[b, 1] = wrap(mx - half * px, my - half * py, box)
+    mx, my = wrap(mx, my, box)
+    # C1 and C2 lose the edge
+    he_next[p1] = n1
+    he_prev[n1] = p1
+    he_next[p2] = n2
+    he_prev[n2] = p2
+    # n2 now leaves b (b -> y), n1 now leaves a (a -> z)
+    he_src[n2] = b
+    he_tgt[u] = b
+    he_src[n1] = a
+    he_tgt[s] = a
+    # C3 gains t (b -> a) between u and v; C4 gains h (a -> b) between s and w
+    he_next[u] = t
+    he_prev[t] = u
+    he_next[t] = v
+    he_prev[v] = t
+    he_cell[t] = c3
+    he_next[s] = h
+    he_prev[h] = s
+    he_next[h] = w
+    he_prev[w] = h
+    he_cell[h] = c4
+    # keep cell_he canonical (the smallest half-edge of each cell), so that a tissue
+    # rebuilt from stored arrays walks its cells in the same order (bitwise resumes)
+    cell_he[c1] = _smallest_in_cycle(he_next, n1)
+    cell_he[c2] = _smallest_in_cycle(he_next, n2)
+    cell_he[c3] = _smallest_in_cycle(he_next, t)
+    cell_he[c4] = _smallest_in_cycle(he_next, h)
+    return mx, my
+
+
+#: Half-edges whose connectivity a flip of ``h`` changes (see :func:`_local_half_edges`).
+N_LOCAL = 10
+
+
+@njit(cache=True, error_model="numpy")
+def _local_half_edges(he_next, he_prev, he_twin, h, out):
+    """Fill ``out`` (N_LOCAL,) with every half-edge whose src, tgt, cell, next or prev a
+    flip of ``h`` may change: h, its twin, their neighbours in C1 and C2 and the twins
+    of those."""
+    t = he_twin[h]
+    out[0] = h
+    out[1] = t
+    out[2] = he_prev[h]
+    out[3] = he_next[h]
+    out[4] = he_prev[t]
+    out[5] = he_next[t]
+    out[6] = he_twin[out[2]]
+    out[7] = he_twin[out[3]]
+    out[8] = he_twin[out[4]]
+    out[9] = he_twin[out[5]]
+
+
+@njit(cache=True, error_model="numpy")
+def _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
+          saved_he, saved_cell, saved_pos):
+    """Copy the mesh entries a flip changes, so that :func:`_restore` undoes it exactly."""
+    for k in range(N_LOCAL):
+        g = local[k]
+        saved_he[k, 0] = he_src[g]
+        saved_he[k, 1] = he_tgt[g]
+        saved_he[k, 2] = he_cell[g]
+        saved_he[k, 3] = he_next[g]
+        saved_he[k, 4] = he_prev[g]
+    for k in range(4):
+        saved_cell[k] = cell_he[cells[k]]
+    for k in range(2):
+        v = he_src[local[k]]
+        saved_pos[k, 0] = positions[v, 0]
+        saved_pos[k, 1] = positions[v, 1]
+
+
+@njit(cache=True, error_model="numpy")
+def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
+             saved_he, saved_cell, saved_pos):
+    for k in range(N_LOCAL):
+        g = local[k]
+        he_src[g] = saved_he[k, 0]
+        he_tgt[g] = saved_he[k, 1]
+        he_cell[g] = saved_he[k, 2]
+        he_next[g] = saved_he[k, 3]
+        he_prev[g] = saved_he[k, 4]
+    for k in range(4):
+        cell_he[cells[k]] = saved_cell[k]
+    for k in range(2):
+        v = he_src[local[k]]
+        positions[v, 0] = saved_pos[k, 0]
+        positions[v, 1] = saved_pos[k, 1]
+
+
+@njit(cache=True, error_model="numpy")
+def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter, q_active,
+                  params, g0):
+    """Force on the source vertex of half-edge ``g0`` (the rule of
+    :func:`~vertexflow.forces.distribute_forces`, summed over the edges leaving it)."""
+    fx = 0.0
+    fy = 0.0
+    g = g0
+    while True:
+        sxx = 0.0
+        sxy = 0.0
+        syy = 0.0
+        tt = 0.0
+        for side in range(2):
+            c = he_cell[g] if side == 0 else he_cell[he_twin[g]]
+            if c < 0:
+                continue
+            sign = 1.0 if side == 0 else -1.0
+            pressure = params[K_A] * (area[c] - params[A0])
+            sxx += sign * (pressure - params[BETA] * q_active[c, 0])
+            sxy += sign * (-params[BETA] * q_active[c, 1])
+            syy += sign * (pressure + params[BETA] * q_active[c, 0])
+            tt += params[K_P] * (perimeter[c] - params[P0])
+        ex = edge_vec[g, 0]
+        ey = edge_vec[g, 1]
+        fx += -0.5 * (sxx * ey - sxy * ex) + tt * ex * edge_inv[g]
+        fy += -0.5 * (sxy * ey - syy * ex) + tt * ey * edge_inv[g]
+        g = he_twin[he_prev[g]]
+        if g == g0:
+            break
+    return fx, fy
+
+
+@njit(cache=True, error_model="numpy")
+def _local_energy(area, perimeter, params, cells):
+    e = 0.0
+    for k in range(4):
+        c = cells[k]
+        e += 0.5 * params[K_A] * (area[c] - params[A0]) ** 2
+        e += 0.5 * params[K_P] * (perimeter[c] - params[P0]) ** 2
+    return e
+
+
+@njit(cache=True, error_model="numpy")
+def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges, box,
+             rule, threshold, new_length, params, shape_code,
+             edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre,
+             log_edge, log_cells, log_xy, n_logged):
+    """Apply the T1 ``rule`` (a code of :data:`T1_RULES`) to every eligible edge shorter
+    than ``threshold``; append each flip made to the log.
+
+    ``edges`` lists one half-edge per edge (``Tissue.edges``).  ``edge_len`` and the
+    other geometry arrays hold the geometry at the start of the sweep; the geometry
+    around every flip (and every tried and undone flip) is brought up to date at once,
+    so that the arrays describe the mesh at the end of the sweep and later candidates see
+    the moved vertices.  ``params`` and ``shape_code`` are the model's (forces and energy
+    of the rules that test a flip).  The log arrays are filled from index ``n_logged``
+    while there is room.  Returns ``(n_logged, bad)``: the new number of logged flips and
+    a cell left inverted by a flip of an unconditional rule (or -1).
+    """
+    capacity = log_edge.shape[0]
+    local = np.empty(N_LOCAL, dtype=np.int64)
+    cells = np.empty(4, dtype=np.int64)
+    saved_he = np.empty((N_LOCAL, 5), dtype=np.int64)
+    saved_cell = np.empty(4, dtype=np.int64)
+    saved_pos = np.empty((2, 2))
+    one = np.empty(1, dtype=np.int64)
+    thr2 = threshold * threshold
+    bad = -1
+    for k in range(edges.shape[0]):
+        if n_logged >= capacity:
+            break
+        h = edges[k]
+        if edge_len[h] >= threshold:
+            continue
+        a = he_src[h]
+        b = he_tgt[h]
+        dx, dy = min_image(positions[b, 0] - positions[a, 0], positions[b, 1] - positions[a, 1], box)
+        length2 = dx * dx + dy * dy
+        if length2 >= thr2:
+            continue
+        if not can_flip(he_cell, he_next, he_prev, he_twin, h):
+            continue
+        c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
+        cells[0] = c1
+        cells[1] = c2
+        cells[2] = c3
+        cells[3] = c4
+        tested = rule == LENGTHENING or rule == ENERGY
+        length = new_length
+        if rule == DOUBLE:
+            length = 2.0 * np.sqrt(length2)
+        e_before = 0.0
+        if tested:
+            _local_half_edges(he_next, he_prev, he_twin, h, local)
+            _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
+                  saved_he, saved_cell, saved_pos)
+            e_before = _local_energy(area, perimeter, params, cells)
+        mx, my = flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
+                           cell_he, box, h, length)
+        one[0] = h
+        flip_bad = refresh_around(positions, he_src, he_tgt, he_next, he_prev, he_twin, he_cell,
+                                  cell_he, box, shape_code, False, one, edge_vec, edge_len,
+                                  edge_inv, area, perimeter, q_edge, q_active, centre)
+        if tested:
+            keep = flip_bad < 0
+            if keep and rule == LENGTHENING:
+                fax, fay = _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area,
+                                         perimeter, q_active, params, h)
+                fbx, fby = _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area,
+                                         perimeter, q_active, params, he_twin[h])
+                keep = (fbx - fax) * edge_vec[h, 0] + (fby - fay) * edge_vec[h, 1] > 0.0
+            elif keep:
+                keep = _local_energy(area, perimeter, params, cells) < e_before
+            if not keep:
+                _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local,
+                         cells, saved_he, saved_cell, saved_pos)
+                refresh_around(positions, he_src, he_tgt, he_next, he_prev, he_twin, he_cell,
+                               cell_he, box, shape_code, False, one, edge_vec, edge_len,
+                               edge_inv, area, perimeter, q_edge, q_active, centre)
+                continue
+        elif flip_bad >= 0 and bad < 0:
+            bad = flip_bad
+        log_edge[n_logged] = h
+        log_cells[n_logged, 0] = c1
+        log_cells[n_logged, 1] = c2
+        log_cells[n_logged, 2] = c3
+        log_cells[n_logged, 3] = c4
+        log_xy[n_logged, 0] = mx
+        log_xy[n_logged, 1] = my
+        n_logged += 1
+    return n_logged, bad

@@ -1,0 +1,17 @@
+"""The analysis room: one module per analysis, and the table of recorded observables.
+
+:mod:`.hexatic` (Psi_j, psi6), :mod:`.coordination` (vertex clusters, Z), :mod:`.g6`
+(g6(r)), :mod:`.t1_rate` (k_T1), :mod:`.elongation` (q), :mod:`.observables` (what a run
+records).
+"""
+
+from .coordination import coordination, vertex_clusters, vertex_coordination
+from .elongation import mean_elongation
+from .g6 import g6
+from .hexatic import cell_hexatic, psi6
+from .observables import OBSERVABLES, Observable, Observables, State, measure, register, unregister
+from .t1_rate import T1RateCounter
+
+__all__ = ["cell_hexatic", "psi6", "g6", "coordination", "vertex_clusters",
+           "vertex_coordination", "mean_elongation", "T1RateCounter", "OBSERVABLES",
+           "Observable", "Observables", "State", "measure", "register", "unregister"]

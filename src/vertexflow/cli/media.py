@@ -1,0 +1,90 @@
+"""``vertexflow plot``, ``movie`` and ``export``: pictures, MP4 movies and ParaView meshes.
+
+matplotlib and meshio are imported only when one of these commands runs.
+"""
+
+from __future__ import annotations
+
+from ..errors import ParameterError
+from ..io import open_trajectory
+from ..plot.tissue import COLORS  # matplotlib itself is imported by the commands only
+
+
+def add_parsers(sub) -> dict:
+    plot = sub.add_parser("plot", help="draw a frame (or the observables) to an image",
+                          description="Draw a frame of a trajectory, or its observables.")
+    plot.add_argument("path", help="trajectory file")
+    plot.add_argument("-o", "--output", default="snapshot.png", help="image file (default snapshot.png)")
+    plot.add_argument("--frame", type=int, default=-1, help="frame index (default -1: the last)")
+    plot.add_argument("--color", default="q", choices=COLORS, help="cell colouring (default q)")
+    plot.add_argument("--bars", action="store_true", help="cell orientation bars")
+    plot.add_argument("--t1", action="store_true", help="mark the T1s of the last k_T1 window")
+    plot.add_argument("--no-rosettes", dest="rosettes", action="store_false",
+                      help="do not mark vertices with Z_i > 3")
+    plot.add_argument("--observables", action="store_true",
+                      help="plot the time series of the recorded observables instead")
+    plot.add_argument("--dpi", type=int, default=100)
+    plot.set_defaults(handler=cmd_plot)
+
+    movie = sub.add_parser("movie", help="render the frames into an MP4 movie",
+                           description="Render a trajectory's frames into an MP4 (H.264).")
+    movie.add_argument("path", help="trajectory file")
+    movie.add_argument("-o", "--output", default="movie.mp4", help="MP4 file (default movie.mp4)")
+    movie.add_argument("--fps", type=float, default=20.0)
+    movie.add_argument("--stride", type=int, default=1, help="every N-th frame (default 1)")
+    movie.add_argument("--color", default="q", choices=COLORS)
+    movie.add_argument("--bars", action="store_true")
+    movie.add_argument("--size", type=int, default=640, help="width and height in pixels")
+    movie.add_argument("--quiet", action="store_true")
+    movie.set_defaults(handler=cmd_movie)
+
+    export = sub.add_parser("export", help="frames as polygon meshes for ParaView (meshio)",
+                            description="Write the frames as VTK (.vtu + .pvd) or XDMF meshes.")
+    export.add_argument("path", help="trajectory file")
+    export.add_argument("-o", "--output", default="export", help="output path prefix")
+    export.add_argument("--format", default="vtk", choices=("vtk", "xdmf"))
+    export.add_argument("--stride", type=int, default=1)
+    export.add_argument("--frames", type=int, nargs="+", help="frame indices (default: all)")
+    export.add_argument("--quiet", action="store_true")
+    export.set_defaults(handler=cmd_export)
+    return {"plot": plot, "movie": movie, "export": export}
+
+
+def cmd_plot(args) -> int:
+    from matplotlib.figure import Figure
+
+    from ..plot import plot_frame, plot_observables
+
+    with open_trajectory(args.path) as traj:
+        if args.observables:
+            fig = plot_observables(traj)
+        else:
+            if not -traj.n_frames <= args.frame < traj.n_frames:
+                raise ParameterError(
+                    f"--frame {args.frame} is out of range: {args.path!r} has {traj.n_frames} "
+                    f"frames (use 0..{traj.n_frames - 1} or -1 for the last)"
+                )
+            fig = Figure(figsize=(6.4, 6))
+            plot_frame(traj, args.frame, ax=fig.subplots(), color=args.color, bars=args.bars,
+                       t1=args.t1, rosettes=args.rosettes)
+        fig.savefig(args.output, dpi=args.dpi)
+    print(f"wrote {args.output}")
+    return 0
+
+
+def cmd_movie(args) -> int:
+    from ..plot import write_movie
+
+    n = write_movie(args.path, args.output, fps=args.fps, stride=args.stride, color=args.color,
+                    bars=args.bars, size=args.size, progress=not args.quiet)
+    print(f"wrote {args.output} ({n} frames)")
+    return 0
+
+
+def cmd_export(args) -> int:
+    from ..io.export import export_trajectory
+
+    files = export_trajectory(args.path, args.output, format=args.format, stride=args.stride,
+                              frames=args.frames, progress=not args.quiet)
+    print(f"wrote {len(files)} file(s): {files[0]}{' ...' if len(files) > 1 else ''}")
+    return 0

@@ -1,0 +1,259 @@
+"""The run loop: a tissue, a model, a time step, T1s, writers and updaters.
+
+:meth:`Simulation.run` documents its loop order; the numerical step itself is the numba
+kernel :func:`vertexflow._kernels.integrate.advance`.  Time is in units of gamma/(K_A A0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from .. import defaults
+from .._kernels import integrate
+from .._progress import progress_bar
+from ..analysis import State, T1RateCounter, measure
+from ..analysis.observables import Observables
+from ..errors import ParameterError, SimulationError
+from ..mesh import Box, Geometry
+from ..mesh.geometry import fill_geometry
+from ..physics import T1Records, VertexModel, t1_rule_code
+from ..validation import require_integer, require_number
+from .triggers import Updater, Writer
+
+#: Flip-log capacity of one :func:`~vertexflow._kernels.integrate.advance` call.
+LOG_CAPACITY = 4096
+
+
+class Simulation:
+    """Overdamped dynamics ``gamma dr_i/dt = F_i`` of a tissue under a :class:`VertexModel`
+    (main text Eq. 2; docs/model.md, "Dynamics").
+
+    Parameters
+    ----------
+    tissue : Tissue
+        Simulated in place (use ``tissue.copy()`` to keep the original).
+    model : VertexModel
+    dt : float
+        Time step in units of gamma/(K_A A0) (default 0.01; at most
+        ``MAX_STABLE_DT * gamma / (K_A A0)``).
+    gamma : float
+        Vertex friction coefficient (default 1).
+    t1_threshold : float
+        Delta_T1: edges shorter than this are candidates for a T1 (0 disables T1s).
+        Default 0.01.
+    t1_rule : str
+        Which candidates are flipped and how (:data:`vertexflow.physics.T1_RULES`):
+        ``fixed``, ``double``, ``lengthening`` or ``energy``.
+    t1_new_length : float or None
+        Length of a flipped edge (all rules but ``double``); default ``1.5 * t1_threshold``.
+    record_every : int
+        Observables are measured every this many steps (and at the start).
+    t1_window : float
+        Window tau of the T1 rate k_T1 (time units, default 100).
+    z_threshold : float
+        Distance below which vertices form a cluster for Z (default 0.01).
+    step : int
+        Step number of the initial state (for resumed runs).
+    t1_counter : T1RateCounter or None
+        Restored T1 history of a resumed run.
+
+    Defaults are those of :mod:`vertexflow.defaults`.
+    """
+
+    def __init__(self, tissue, model: VertexModel, *, dt: float = defaults.DT,
+                 gamma: float = defaults.GAMMA, t1_threshold: float = defaults.T1_THRESHOLD,
+                 t1_rule: str = defaults.DEFAULT_T1_RULE, t1_new_length: float | None = None,
+                 record_every: int = defaults.RECORD_EVERY, t1_window: float = defaults.T1_WINDOW,
+                 z_threshold: float = defaults.Z_THRESHOLD, step: int = 0,
+                 t1_counter: T1RateCounter | None = None):
+        if not isinstance(model, VertexModel):
+            raise ParameterError(f"model = {model!r}; expected a vertexflow.VertexModel")
+        self.dt = require_number("dt", dt, minimum=0, strict=True)
+        self.gamma = require_number("gamma", gamma, minimum=0, strict=True)
+        limit = defaults.MAX_STABLE_DT * self.gamma / (model.K_A * model.A0)
+        if self.dt > limit:
+            raise ParameterError(
+                f"dt = {dt!r} is too large: explicit Euler inverts cells for dt K_A A0/gamma "
+                f"of about 0.4; use dt <= {limit:g} (the paper uses 0.01)"
+            )
+        self.t1_threshold = require_number("t1_threshold", t1_threshold, minimum=0)
+        self._t1_code = t1_rule_code(t1_rule)
+        self.t1_rule = t1_rule
+        self.t1_new_length = (
+            defaults.T1_NEW_LENGTH_FACTOR * self.t1_threshold if t1_new_length is None
+            else require_number("t1_new_length", t1_new_length, minimum=0, strict=True))
+        if self.t1_threshold > 0 and self.t1_new_length <= self.t1_threshold:
+            raise ParameterError(
+                f"t1_new_length = {self.t1_new_length!r} must exceed t1_threshold = "
+                f"{self.t1_threshold!r}, or a flipped edge would flip back at once"
+            )
+        self.record_every = require_integer("record_every", record_every, 1)
+        self.t1_window = require_number("t1_window", t1_window, minimum=0, strict=True)
+        self.z_threshold = require_number("z_threshold", z_threshold, minimum=0, strict=True)
+        tissue.validate()
+        self.tissue = tissue
+        self.model = model
+        self.step = int(step)
+        self.t1 = t1_counter or T1RateCounter(tissue.n_cells, window=self.t1_window,
+                                              t_start=self.step * self.dt)
+        self._geom = Geometry.empty(tissue.n_half_edges, tissue.n_cells)
+        self._area_stress = np.zeros((tissue.n_cells, 3))
+        self._tension = np.zeros(tissue.n_cells)
+        self._forces = np.zeros((tissue.n_verts, 2))
+        self._log_edge = np.zeros(LOG_CAPACITY, dtype=np.int64)
+        self._log_cells = np.zeros((LOG_CAPACITY, 4), dtype=np.int64)
+        self._log_xy = np.zeros((LOG_CAPACITY, 2))
+        self._log_step = np.zeros(LOG_CAPACITY, dtype=np.int64)
+
+    @property
+    def time(self) -> float:
+        """Current time ``step * dt``."""
+        return self.step * self.dt
+
+    @property
+    def strain(self) -> float:
+        """Current Lees-Edwards simple shear strain gamma_xy of the box."""
+        return self.tissue.box.strain
+
+    def set_beta(self, beta: float) -> None:
+        """Change the activity beta from the next step on (an activity ramp, Movie S1)."""
+        self.model = replace(self.model, beta=require_number("beta", beta))
+
+    def set_strain(self, strain: float) -> None:
+        """Impose the simple shear strain ``strain`` at once (supplement Sec. I.C.2-3).
+
+        Every vertex is mapped affinely from the unsheared reference,
+        ``x = x_ref + strain * y`` with ``x_ref = x - strain_old * y``, and the box gets
+        Lees-Edwards strain ``strain``.  Needs a periodic box.
+        """
+        t = self.tissue
+        new = t.box.with_strain(require_number("strain", strain))
+        t.positions[:, 0] += (new.strain - t.box.strain) * t.positions[:, 1]
+        t.box = new
+        new.wrap(t.positions)
+
+    # ------------------------------------------------------------------ loop
+    def run(self, n_steps: int, writers=(), updaters=(), progress: bool = False,
+            strain_rate: float = 0.0) -> Observables:
+        """Advance ``n_steps`` steps; return the last recorded :class:`Observables`.
+
+        Loop order.  Before the first step, the current state is recorded if its step is
+        a multiple of ``record_every`` and some writer has not stored it
+        (``writer.has_step``); writers and updaters are attached before that.  Then
+        every step s -> s + 1 is: (1) every updater whose
+        trigger fires at s acts (:class:`~vertexflow.dynamics.triggers.Updater`), in
+        order; (2) geometry at r(s), stopping with :class:`SimulationError` on an
+        inverted or NaN cell; (3) T1 sweep, flips logged with step s and time s dt;
+        (4) forces; (5) explicit Euler; step += 1; (6) if ``step % record_every == 0``,
+        the observables are measured (:meth:`measure`) and passed with the T1 flips
+        since the previous record to every writer's ``record``.  On a blow-up the
+        pending flips go to every writer's ``record_t1`` before :class:`SimulationError`
+        is raised; so do those of a run that ends between records.
+
+        ``writers`` is a sequence of :class:`~vertexflow.dynamics.triggers.Writer`
+        (each is attached first, which refuses an incompatible one), ``updaters`` a
+        sequence of updaters.  ``strain_rate`` (units 1/time) shears a periodic box
+        continuously, inside the kernel: after every step the strain grows by
+        ``strain_rate * dt`` and the vertices move affinely with it.  ``progress`` shows
+        a progress bar.
+        """
+        require_integer("n_steps", n_steps, 0)
+        writers, updaters = tuple(writers), tuple(updaters)
+        for writer in writers:
+            if not isinstance(writer, Writer):
+                raise ParameterError(f"writers holds {writer!r}; expected Writer objects "
+                                     "(e.g. a vertexflow.TrajectoryWriter)")
+            writer.attach(self)
+        for updater in updaters:
+            if not isinstance(updater, Updater):
+                raise ParameterError(f"updaters holds {updater!r}; expected Updater objects "
+                                     "(e.g. vertexflow.dynamics.ActivityRamp)")
+            updater.attach(self)
+        t = self.tissue
+        strain_step = require_number("strain_rate", strain_rate) * self.dt
+        if strain_step and not t.box.periodic:
+            raise ParameterError("a free boundary (no box) cannot be sheared; use a periodic box")
+        box = t.box.params  # the kernel updates its strain under a shear rate
+        target = self.step + int(n_steps)
+        last = None
+        if self.step % self.record_every == 0:
+            missing = [w for w in writers if not w.has_step(self.step)]
+            if missing or not writers:
+                last = self._record(missing, T1Records.empty())
+        pending = []  # flips since the last record, written with the next one
+        bar = progress_bar(int(n_steps), progress, unit="step", desc="simulating")
+        try:
+            while self.step < target:
+                for updater in updaters:
+                    if updater.trigger(self.step):
+                        updater.update(self)
+                stop = min(target, (self.step // self.record_every + 1) * self.record_every,
+                           *(u.trigger.next_step(self.step + 1) for u in updaters))
+                g = self._geom
+                done, status, cell, n_logged = integrate.advance(
+                    t.positions, t.he_src, t.he_tgt, t.he_cell, t.he_next, t.he_prev, t.he_twin,
+                    t.cell_he, t.edges, box, self.model.params, self.model.shape_code,
+                    self.dt / self.gamma, strain_step, stop - self.step, self._t1_code,
+                    self.t1_threshold, self.t1_new_length, g.edge_vec, g.edge_len, g.edge_inv,
+                    g.area, g.perimeter, g.q_edge, g.q_active, g.centre, self._area_stress,
+                    self._tension, self._forces, self._log_edge, self._log_cells, self._log_xy,
+                    self._log_step, 0, self.step)
+                failed_at = self.step + done
+                self.step += done
+                if strain_step:
+                    t.box = Box.from_params(box)
+                t.box.wrap(t.positions)
+                pending.append(self._drain(n_logged))
+                bar.update(done)
+                if status == integrate.BAD_CELL:
+                    flips = T1Records.join(pending)
+                    for writer in writers:
+                        writer.record_t1(flips)
+                    raise self._blow_up(failed_at, cell)
+                if self.step % self.record_every == 0:
+                    last = self._record(writers, T1Records.join(pending))
+                    pending = []
+            flips = T1Records.join(pending)
+            if len(flips):  # a run ending between records
+                for writer in writers:
+                    writer.record_t1(flips)
+        finally:
+            bar.close()
+        return last if last is not None else self.measure()
+
+    def _drain(self, n: int) -> T1Records:
+        if n == 0:
+            return T1Records.empty()
+        steps = self._log_step[:n].copy()
+        flips = T1Records(steps, steps * self.dt, self._log_cells[:n].copy(), self._log_xy[:n].copy())
+        self.t1.add(flips.time, flips.cells)
+        return flips
+
+    def _record(self, writers, flips: T1Records) -> Observables:
+        obs = self.measure()
+        for writer in writers:
+            writer.record(obs, flips, self.tissue)
+        return obs
+
+    def _blow_up(self, step: int, cell: int) -> SimulationError:
+        area = self._geom.area[cell]
+        kind = "a non-finite (NaN) area" if not np.isfinite(area) else f"area {area:.4g} <= 0 (inverted)"
+        centre = self.tissue.positions[self.tissue.cell_vertices(cell)].mean(axis=0)
+        return SimulationError(
+            f"the run blew up at step {step} (time {step * self.dt:g}): cell {cell} near "
+            f"({centre[0]:.3g}, {centre[1]:.3g}) has {kind}. Reduce dt (now {self.dt:g}) or check "
+            "the parameters; everything recorded before this step is kept.",
+            step=step, cell=int(cell))
+
+    # ------------------------------------------------------------------ observables
+    def measure(self) -> Observables:
+        """Every observable of :data:`vertexflow.analysis.OBSERVABLES` at the current state
+        (docs/model.md, "Observables")."""
+        g = self._geom
+        bad = fill_geometry(self.tissue, g, self.model.shape_code)
+        if bad >= 0:
+            raise self._blow_up(self.step, bad)
+        return measure(State(self.tissue, self.model, g, self.step, self.time, self.gamma,
+                             self.z_threshold, self.t1))

@@ -1,0 +1,320 @@
+"""The tissue: vertex positions and a half-edge mesh over them.
+
+Vocabulary (as in tyssue): every edge between two vertices is a pair of *half-edges*
+pointing in opposite directions (``twin``).  A half-edge runs from ``src`` to ``tgt`` and
+belongs to the cell on its left (``cell``); ``next``/``prev`` walk the cell's boundary
+counterclockwise.  On a free boundary the half-edges with no cell on their left have
+``cell == -1`` and ``next`` walks the outer boundary.  Polygons may have any number of sides
+(>= 3) and vertices any degree.
+
+All arrays are flat numpy arrays (int64 indices, float64 positions) so that the numba
+kernels of :mod:`vertexflow._kernels` work on them directly.  :meth:`Tissue.halfedge_table`
+and :meth:`Tissue.from_halfedge_table` are the stored form of a tissue (one trajectory
+frame); :meth:`Tissue.validate` names the first broken invariant.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import MeshError
+from .box import Box
+from .geometry import compute_geometry
+
+NO_CELL = -1
+
+
+@dataclass
+class Tissue:
+    """A 2D cellular tissue: vertex positions, half-edge topology and a :class:`Box`.
+
+    Attributes
+    ----------
+    positions : (n_verts, 2) float64
+        Vertex positions in units of sqrt(A0).
+    he_src, he_tgt, he_cell, he_next, he_prev, he_twin : (n_half_edges,) int64
+        Half-edge arrays (see the module docstring).
+    cell_he : (n_cells,) int64
+        The smallest half-edge of every cell, the start of its boundary walk (kept
+        canonical by T1 flips, so that a tissue rebuilt from stored arrays is walked in
+        exactly the same order).
+    box : Box
+        Periodic (possibly sheared) box or a free boundary.
+    """
+
+    positions: np.ndarray
+    he_src: np.ndarray
+    he_tgt: np.ndarray
+    he_cell: np.ndarray
+    he_next: np.ndarray
+    he_prev: np.ndarray
+    he_twin: np.ndarray
+    cell_he: np.ndarray
+    box: Box = field(default_factory=Box.free)
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_polygons(cls, positions, cells, box: Box | None = None) -> "Tissue":
+        """Build a tissue from vertex positions and each cell's vertex indices.
+
+        Parameters
+        ----------
+        positions : array (n_verts, 2)
+            Vertex positions (units of sqrt(A0)); in a periodic box any image may be given.
+        cells : sequence of sequences of int
+            For every cell its vertex indices in counterclockwise order.
+        box : Box or None
+            ``Box.periodic_box(Lx, Ly)`` for a periodic tissue, ``None`` or ``Box.free()``
+            for a free boundary (edges of one cell only get a boundary twin).
+
+        The result is checked with :meth:`validate`; a :class:`MeshError` says which
+        invariant fails.
+        """
+        box = Box.free() if box is None else box
+        positions = np.ascontiguousarray(positions, dtype=np.float64)
+        if positions.ndim != 2 or positions.shape[1] != 2:
+            raise MeshError(f"positions.shape = {positions.shape}; expected (n_verts, 2)")
+        n_verts = positions.shape[0]
+        cells = [list(map(int, c)) for c in cells]
+        if not cells:
+            raise MeshError("no cells given; expected at least one cell (a list of vertex indices)")
+        src, cell_of, nxt, prv = [], [], [], []
+        directed: dict[tuple[int, int], int] = {}
+        cell_he = np.empty(len(cells), dtype=np.int64)
+        for c, verts in enumerate(cells):
+            if len(verts) < 3:
+                raise MeshError(f"cell {c} has {len(verts)} vertices; a cell needs at least 3")
+            if len(set(verts)) != len(verts):
+                raise MeshError(f"cell {c} lists a vertex twice: {verts}")
+            for v in verts:
+                if not 0 <= v < n_verts:
+                    raise MeshError(
+                        f"cell {c} refers to vertex {v}; valid indices are 0..{n_verts - 1}"
+                    )
+            start = len(src)
+            k = len(verts)
+            cell_he[c] = start
+            for j, v in enumerate(verts):
+                key = (v, verts[(j + 1) % k])
+                if key in directed:
+                    raise MeshError(
+                        f"the edge {key[0]}->{key[1]} appears in two cells "
+                        f"({cell_of[directed[key]]} and {c}): two cells list the same edge in the "
+                        "same direction, so one of them is not counterclockwise"
+                    )
+                directed[key] = len(src)
+                src.append(v)
+                cell_of.append(c)
+                nxt.append(start + (j + 1) % k)
+                prv.append(start + (j - 1) % k)
+        n_inner = len(src)
+        tgt = [src[n] for n in nxt]
+        twin = [-1] * n_inner
+        boundary_from: dict[int, int] = {}
+        for h in range(n_inner):
+            t = directed.get((tgt[h], src[h]))
+            if t is not None:
+                twin[h] = t
+                continue
+            if box.periodic:
+                raise MeshError(
+                    f"edge {src[h]}->{tgt[h]} of cell {cell_of[h]} has no neighbouring cell; "
+                    "in a periodic box every edge must be shared by two cells"
+                )
+            b = len(src)
+            src.append(tgt[h])
+            tgt.append(src[h])
+            cell_of.append(NO_CELL)
+            nxt.append(-1)
+            prv.append(-1)
+            twin.append(h)
+            twin[h] = b
+            if tgt[h] in boundary_from:
+                raise MeshError(
+                    f"vertex {tgt[h]} is visited twice by the free boundary; "
+                    "such pinch points are not supported"
+                )
+            boundary_from[tgt[h]] = b
+        for b in range(n_inner, len(src)):
+            n = boundary_from[tgt[b]]
+            nxt[b] = n
+            prv[n] = b
+        as_i = lambda a: np.asarray(a, dtype=np.int64)  # noqa: E731
+        tissue = cls(positions, as_i(src), as_i(tgt), as_i(cell_of), as_i(nxt), as_i(prv),
+                     as_i(twin), cell_he, box)
+        tissue.validate()
+        return tissue
+
+    @classmethod
+    def from_halfedge_table(cls, positions, halfedges, box: Box) -> "Tissue":
+        """Inverse of :meth:`halfedge_table`: ``prev`` and ``cell_he`` are derived (the
+        smallest half-edge of every cell, as T1 flips keep it).  Not validated, so that a
+        stored frame is restored exactly as it was."""
+        he = np.asarray(halfedges, dtype=np.int64)
+        src, tgt, cell, nxt, twin = (np.ascontiguousarray(he[:, k]) for k in range(5))
+        prev = np.empty_like(nxt)
+        prev[nxt] = np.arange(nxt.shape[0])
+        n_cells = int(cell.max()) + 1
+        inner = np.flatnonzero(cell >= 0)
+        cell_he = np.empty(n_cells, dtype=np.int64)
+        cell_he[cell[inner][::-1]] = inner[::-1]  # the first half-edge of every cell
+        return cls(np.array(positions, dtype=np.float64), src, tgt, cell, nxt, prev, twin,
+                   cell_he, box)
+
+    def halfedge_table(self) -> np.ndarray:
+        """The topology as an (n_half_edges, 5) int32 table ``src, tgt, cell, next, twin``
+        (the stored form; ``prev`` and ``cell_he`` follow from it)."""
+        return np.stack([self.he_src, self.he_tgt, self.he_cell, self.he_next,
+                         self.he_twin], axis=1).astype(np.int32)
+
+    def copy(self) -> "Tissue":
+        """A deep copy (arrays copied, the immutable box shared)."""
+        return Tissue(*(getattr(self, n).copy() for n in _ARRAYS), box=self.box)
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def n_verts(self) -> int:
+        return int(self.positions.shape[0])
+
+    @property
+    def n_cells(self) -> int:
+        return int(self.cell_he.shape[0])
+
+    @property
+    def n_half_edges(self) -> int:
+        return int(self.he_src.shape[0])
+
+    @property
+    def n_edges(self) -> int:
+        return self.n_half_edges // 2
+
+    @property
+    def edges(self) -> np.ndarray:
+        """One half-edge of every edge (``h < twin[h]``).  T1 flips keep twin pairs, so
+        this list never changes during a run."""
+        cached = self.__dict__.get("_edges")
+        if cached is None or cached.shape[0] != self.n_edges:
+            cached = np.flatnonzero(self.he_twin > np.arange(self.n_half_edges)).astype(np.int64)
+            self.__dict__["_edges"] = cached
+        return cached
+
+    def cell_vertices(self, cell: int) -> np.ndarray:
+        """The vertex indices of ``cell`` in counterclockwise order."""
+        out = []
+        h0 = h = int(self.cell_he[cell])
+        while True:
+            out.append(int(self.he_src[h]))
+            h = int(self.he_next[h])
+            if h == h0 or len(out) > self.n_half_edges:
+                break
+        return np.asarray(out, dtype=np.int64)
+
+    def vertex_degrees(self) -> np.ndarray:
+        """Number of edges at every vertex."""
+        return np.bincount(self.he_src, minlength=self.n_verts)
+
+    # ------------------------------------------------------------------ checks
+    def validate(self) -> None:
+        """Check every mesh invariant; raise :class:`MeshError` naming the first that fails.
+
+        Checked: array shapes and index ranges; twins (``twin[twin[h]] == h``, reversed
+        ends); ``next``/``prev`` consistency and ``tgt[h] == src[next[h]]``; every cell's
+        boundary is one closed cycle of at least 3 half-edges; no edge without a cell on
+        either side; counterclockwise orientation (positive signed area of every cell);
+        edges shorter than half the box (so minimum images are unambiguous); the Euler
+        characteristic V - E + F (0 on the torus, 1 for a free sheet); in a periodic box,
+        cell areas summing to the box area; finite positions.
+        """
+        n_h, n_v, n_c = self.n_half_edges, self.n_verts, self.n_cells
+        for name in _ARRAYS[1:]:
+            arr = getattr(self, name)
+            expected = n_c if name == "cell_he" else n_h
+            if arr.ndim != 1 or arr.shape[0] != expected:
+                raise MeshError(f"{name}.shape = {arr.shape}; expected ({expected},)")
+        if self.positions.ndim != 2 or self.positions.shape[1] != 2:
+            raise MeshError(f"positions.shape = {self.positions.shape}; expected (n_verts, 2)")
+        if not np.all(np.isfinite(self.positions)):
+            bad = int(np.flatnonzero(~np.isfinite(self.positions).all(axis=1))[0])
+            raise MeshError(f"vertex {bad} has a non-finite position {self.positions[bad]}")
+        _check_range("he_src", self.he_src, n_v)
+        _check_range("he_tgt", self.he_tgt, n_v)
+        _check_range("he_next", self.he_next, n_h)
+        _check_range("he_prev", self.he_prev, n_h)
+        _check_range("he_twin", self.he_twin, n_h)
+        _check_range("cell_he", self.cell_he, n_h)
+        if np.any((self.he_cell < NO_CELL) | (self.he_cell >= n_c)):
+            raise MeshError(f"he_cell holds values outside -1..{n_c - 1}")
+        h = np.arange(n_h)
+        _first_failure("twin of twin is not the half-edge itself", self.he_twin[self.he_twin] != h)
+        _first_failure("a half-edge is its own twin", self.he_twin == h)
+        _first_failure("twin does not run backwards (src[twin] != tgt)",
+                       self.he_src[self.he_twin] != self.he_tgt)
+        _first_failure("next does not start where the half-edge ends (src[next] != tgt)",
+                       self.he_src[self.he_next] != self.he_tgt)
+        _first_failure("prev[next[h]] != h", self.he_prev[self.he_next] != h)
+        _first_failure("next leaves the cell (cell[next] != cell)",
+                       self.he_cell[self.he_next] != self.he_cell)
+        _first_failure("an edge has no cell on either side",
+                       (self.he_cell == NO_CELL) & (self.he_cell[self.he_twin] == NO_CELL))
+        _first_failure("a half-edge joins a vertex to itself", self.he_src == self.he_tgt)
+        if np.any(self.he_cell[self.cell_he] != np.arange(n_c)):
+            bad = int(np.flatnonzero(self.he_cell[self.cell_he] != np.arange(n_c))[0])
+            raise MeshError(f"cell_he[{bad}] is a half-edge of another cell")
+        sides = np.bincount(self.he_cell[self.he_cell >= 0], minlength=n_c)
+        for c in range(n_c):
+            if len(self.cell_vertices(c)) != sides[c]:
+                raise MeshError(
+                    f"cell {c}: its next-cycle visits {len(self.cell_vertices(c))} half-edges but "
+                    f"{sides[c]} half-edges belong to it (the boundary is not one closed cycle)"
+                )
+        if np.any(sides < 3):
+            bad = int(np.flatnonzero(sides < 3)[0])
+            raise MeshError(f"cell {bad} has {sides[bad]} sides; a cell needs at least 3")
+        vec = self.box.displacement(self.positions[self.he_src], self.positions[self.he_tgt])
+        if self.box.periodic:
+            half = 0.5 * min(self.box.Lx, self.box.Ly)
+            length = np.hypot(vec[:, 0], vec[:, 1])
+            if np.any(length >= half):
+                bad = int(np.argmax(length))
+                raise MeshError(
+                    f"half-edge {bad} has length {length[bad]:.4g} >= half the box ({half:.4g}); "
+                    "minimum images are ambiguous: use a larger box (more cells)"
+                )
+        areas = compute_geometry(self).area
+        if np.any(~(areas > 0)):
+            bad = int(np.flatnonzero(~(areas > 0))[0])
+            raise MeshError(
+                f"cell {bad} has signed area {areas[bad]:.4g} <= 0: its vertices must run "
+                "counterclockwise (and the cell must not be inverted)"
+            )
+        n_e = n_h // 2
+        euler = n_v - n_e + n_c
+        expected_euler = 0 if self.box.periodic else 1
+        if euler != expected_euler:
+            where = "a torus (periodic box)" if self.box.periodic else "a free sheet (one disc)"
+            raise MeshError(
+                f"Euler characteristic V - E + F = {n_v} - {n_e} + {n_c} = {euler}; "
+                f"expected {expected_euler} for {where}"
+            )
+        if self.box.periodic:
+            total = float(areas.sum())
+            if abs(total - self.box.area) > 1e-8 * self.box.area:
+                raise MeshError(
+                    f"cell areas sum to {total:.10g} but the box area is {self.box.area:.10g}: "
+                    "cells overlap or leave gaps"
+                )
+
+
+_ARRAYS = ("positions", "he_src", "he_tgt", "he_cell", "he_next", "he_prev", "he_twin", "cell_he")
+
+
+def _check_range(name: str, arr: np.ndarray, n: int) -> None:
+    if arr.size and (arr.min() < 0 or arr.max() >= n):
+        raise MeshError(f"{name} holds indices outside 0..{n - 1}")
+
+
+def _first_failure(what: str, mask: np.ndarray) -> None:
+    if np.any(mask):
+        raise MeshError(f"half-edge {int(np.flatnonzero(mask)[0])}: {what}")

@@ -1,0 +1,73 @@
+"""The tissues room: every way to make an initial tissue, and the registry of ``--init`` names.
+
+:data:`INITS` maps the name a run gives (``RunConfig.init``, ``vertexflow run --init``) to
+a :class:`Builder`: the function and the kind of box it makes.  Everything else asks the
+registry (the default number of cells, whether a tissue can be sheared or prepared
+stress-free), so that a new kind of tissue is one entry here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from ..defaults import N_CELLS
+from ..errors import ParameterError
+from .arrays import from_arrays
+from .lattices import HEX_RADIUS, hexagonal, hexagonal_shape, merge_periodic_points, rhombile
+from .noise import perturb
+from .single import single_cell
+from .voronoi import voronoi
+
+
+@dataclass(frozen=True)
+class Builder:
+    """One ``--init`` choice.
+
+    ``make(n_cells, seed)`` builds the tissue without vertex noise (a run adds the noise
+    after the stress-free preparation); ``periodic`` says whether it lies in a periodic
+    box (only those are prepared stress-free and can be sheared); ``n_cells`` is the
+    fixed number of cells of a small system (None: any number, default 1000).
+    """
+
+    make: Callable
+    periodic: bool
+    description: str
+    n_cells: int | None = None
+
+    @property
+    def default_cells(self) -> int:
+        return N_CELLS if self.n_cells is None else self.n_cells
+
+    def check_cells(self, name: str, cells: int) -> None:
+        """Refuse a number of cells this builder cannot make."""
+        if self.n_cells is not None and cells != self.n_cells:
+            raise ParameterError(
+                f"init = {name!r} makes {self.n_cells} cell(s) but cells = {cells}; pass "
+                f"--cells {self.n_cells} (or leave --cells out)"
+            )
+
+
+#: Every ``--init`` name and its builder.
+INITS = {
+    "hexagonal": Builder(lambda n, seed: hexagonal(n, noise=0.0, seed=seed), True,
+                         "periodic honeycomb of regular hexagons"),
+    "voronoi": Builder(lambda n, seed: voronoi(n, noise=0.0, seed=seed), True,
+                       "random periodic Voronoi tessellation"),
+    "single": Builder(lambda n, seed: single_cell(noise=0.0, seed=seed), False,
+                      "one free regular hexagon (no box)", n_cells=1),
+}
+
+
+def builder(name: str) -> Builder:
+    """The :class:`Builder` of the ``--init`` name ``name``."""
+    try:
+        return INITS[name]
+    except KeyError:
+        raise ParameterError(
+            f"init = {name!r}; valid values are {', '.join(INITS)}"
+        ) from None
+
+
+__all__ = ["Builder", "INITS", "builder", "from_arrays", "hexagonal", "hexagonal_shape",
+           "rhombile", "voronoi", "single_cell", "perturb", "merge_periodic_points", "HEX_RADIUS"]
