@@ -52,9 +52,10 @@ def assert_same_trajectory(a, b):
                 f"frame {i} (step {a.frame_steps[i]}): {name} differs"
         assert (fa.box.Lx, fa.box.Ly, fa.box.strain) == (fb.box.Lx, fb.box.Ly, fb.box.strain)
     la, lb = a.t1_log, b.t1_log
-    for name in la:
-        assert la[name].shape == lb[name].shape, f"T1 log {name}: {la[name].shape} vs {lb[name].shape}"
-        assert np.array_equal(la[name], lb[name]), f"T1 log {name} differs"
+    for name in la.FIELDS:
+        fa, fb = getattr(la, name), getattr(lb, name)
+        assert fa.shape == fb.shape, f"T1 log {name}: {fa.shape} vs {fb.shape}"
+        assert np.array_equal(fa, fb), f"T1 log {name} differs"
 
 
 def run_cli(capsys, *argv):

@@ -1,14 +1,15 @@
 """Slow plain-NumPy reference implementations for the tests.
 
 Nothing here calls the numba kernels of vertexflow.  Every cell is taken as an unwrapped
-polygon from :meth:`Tissue.cell_polygon` (which goes through the pure-Python
-``Box.displacement``), and the geometry, shape tensors, energy, forces and stresses are
-computed from their definitions in /work/shared/reference/MODEL.md, polygon by polygon, with
+polygon from :func:`cell_polygon`, which walks the cell and applies a minimum image of its
+own (:func:`displacement`, plain NumPy, independent of the kernels' ``min_image``), and
+the geometry, shape tensors, energy, forces and stresses are computed from their
+definitions in docs/model.md, polygon by polygon, with
 Python loops where that keeps the formula readable.  Where a different algorithm than the
 kernel's is available (fan triangulation for the area moments, per-edge sums for the edge
 tensor) it is used on purpose, so that the tests compare two independent computations.
 
-Conventions (MODEL.md): vertices counterclockwise, stress positive in tension, Q stored as
+Conventions (docs/model.md): vertices counterclockwise, stress positive in tension, Q stored as
 full symmetric traceless 2x2 tensors.
 """
 
@@ -24,6 +25,27 @@ R_UNIT_HEX = float(np.sqrt(2.0 / (3.0 * np.sqrt(3.0))))
 
 
 # --------------------------------------------------------------------------- polygons
+def displacement(box, a, b) -> np.ndarray:
+    """Minimum-image vectors ``b - a`` in ``box`` (Lees-Edwards: the y image first, shifting
+    x by strain * Ly, then the x image), by rounding instead of the kernels' loops."""
+    d = np.asarray(b, dtype=np.float64) - np.asarray(a, dtype=np.float64)
+    if not box.periodic:
+        return d
+    d = d.copy()
+    ny = np.floor(d[..., 1] / box.Ly + 0.5)
+    d[..., 1] -= ny * box.Ly
+    d[..., 0] -= ny * box.strain * box.Ly
+    d[..., 0] -= np.floor(d[..., 0] / box.Lx + 0.5) * box.Lx
+    return d
+
+
+def cell_polygon(tissue, cell: int) -> np.ndarray:
+    """The unwrapped vertex positions (k, 2) of ``cell``, its first vertex in the box."""
+    pts = tissue.positions[tissue.cell_vertices(cell)]
+    steps = displacement(tissue.box, pts, np.roll(pts, -1, axis=0))[:-1]
+    return np.vstack([pts[:1], pts[:1] + np.cumsum(steps, axis=0)])
+
+
 def cross2(a, b):
     """z component of a x b for 2-vectors (or stacks of them)."""
     a = np.asarray(a, dtype=float)
@@ -145,7 +167,7 @@ def rotation(theta: float) -> np.ndarray:
 # --------------------------------------------------------------------------- tissues
 def cells(tissue):
     """(vertex indices, unwrapped polygon) of every cell."""
-    return [(tissue.cell_vertices(c), tissue.cell_polygon(c)) for c in range(tissue.n_cells)]
+    return [(tissue.cell_vertices(c), cell_polygon(tissue, c)) for c in range(tissue.n_cells)]
 
 
 def areas(tissue) -> np.ndarray:

@@ -10,13 +10,14 @@ import numpy as np
 import pytest
 
 import vertexflow as vf
-import vertexflow.simulation as simulation
+import vertexflow.defaults as defaults
 from conftest import quiet_run, run_cli
 from vertexflow.config import RunConfig
 from vertexflow.errors import (MeshError, ParameterError, SimulationError, TrajectoryError,
                                VertexflowError)
-from vertexflow.simulation import MAX_STABLE_DT, Simulation
-from vertexflow.trajectory import TrajectoryWriter, open_trajectory
+from vertexflow.defaults import MAX_STABLE_DT
+from vertexflow.dynamics import Simulation
+from vertexflow.io.trajectory import TrajectoryWriter, open_trajectory
 
 SHAPES = "edge, vertex_inertia, area_inertia"
 
@@ -126,7 +127,7 @@ def test_simulation_refuses_a_mesh_with_a_broken_next_cycle():
 # --------------------------------------------------------------------------- blow-up
 @pytest.fixture
 def unstable(monkeypatch):
-    monkeypatch.setattr(simulation, "MAX_STABLE_DT", 10.0)
+    monkeypatch.setattr(defaults, "MAX_STABLE_DT", 10.0)
 
 
 def _check_blow_up(exc: SimulationError, sim: Simulation):
@@ -157,7 +158,7 @@ def test_blow_up_keeps_the_records_before_it(unstable, tmp_path, dt, record_ever
     path = tmp_path / "blow.h5"
     with TrajectoryWriter.create(path, t, model, {"dt": dt}, 1, record_every) as writer:
         with pytest.raises(SimulationError) as info:
-            sim.run(1000, writer=writer)
+            sim.run(1000, writers=[writer])
     exc = info.value
     _check_blow_up(exc, sim)
     with open_trajectory(path) as traj:
@@ -169,7 +170,7 @@ def test_blow_up_keeps_the_records_before_it(unstable, tmp_path, dt, record_ever
         np.testing.assert_array_equal(traj.frame_steps, obs["step"])
         traj.frame(-1).validate()
         log = traj.t1_log
-        assert np.all(log["step"] < exc.step)
+        assert np.all(log.step < exc.step)
 
 
 def test_blow_up_on_the_command_line(unstable, tmp_path, capsys):
@@ -244,7 +245,7 @@ def test_corrupt_metadata(tmp_path, trajectory_file, capsys):
 def test_file_without_records(tmp_path, capsys):
     t = _tissue()
     path = tmp_path / "empty.h5"
-    TrajectoryWriter.create(path, t, vf.VertexModel(), {}, 1, 10).close()
+    TrajectoryWriter.create(path, t, vf.VertexModel(beta=0.0), {}, 1, 10).close()
     with open_trajectory(path) as traj:
         with pytest.raises(TrajectoryError, match="no recorded observables"):
             traj.last_observables()
@@ -259,7 +260,7 @@ def test_file_without_records(tmp_path, capsys):
 _READ_TRUNCATED = textwrap.dedent("""
     import sys
     from vertexflow.errors import TrajectoryError
-    from vertexflow.trajectory import open_trajectory
+    from vertexflow.io.trajectory import open_trajectory
     try:
         with open_trajectory(sys.argv[1]) as traj:
             traj.observables, traj.t1_log, traj.frame(-1), traj.last_observables()

@@ -9,7 +9,7 @@ import pytest
 import vertexflow as vf
 from vertexflow.config import RunConfig
 from vertexflow.rheology import block_mean, ramp_shear, step_shear
-from vertexflow.runner import resume_ramp, run_ramp
+from vertexflow.runner import resume_shear_ramp, run_shear_ramp
 
 from conftest import run_cli
 
@@ -84,7 +84,7 @@ def test_shear_rate_ramps_the_strain_during_a_run():
 
 
 def test_a_free_tissue_cannot_be_sheared():
-    sim = vf.Simulation(vf.single_cell(), vf.VertexModel())
+    sim = vf.Simulation(vf.single_cell(), vf.VertexModel(beta=0.0))
     with pytest.raises(vf.ParameterError, match="free boundary"):
         sim.set_strain(0.1)
     with pytest.raises(vf.ParameterError, match="free boundary"):
@@ -158,14 +158,14 @@ def test_stress_strain_curve_rises_then_drops_at_yield():
 
 def test_interrupted_ramp_resumes_to_the_same_curve(tmp_path):
     config = RunConfig(cells=100, steps=2000, seed=3, beta=0.2)
-    full = run_ramp(None, config, 0.02, 5.0, 0.2, tmp_path / "full.h5", progress=False,
+    full = run_shear_ramp(None, config, 0.02, 5.0, 0.2, tmp_path / "full.h5", progress=False,
                     log=lambda *a: None)
     part = tmp_path / "part.h5"
-    run_ramp(None, config, 0.02, 5.0, 0.1, part, progress=False, log=lambda *a: None)
+    run_shear_ramp(None, config, 0.02, 5.0, 0.1, part, progress=False, log=lambda *a: None)
     with h5py.File(part, "r+") as f:  # as if it had been stopped halfway to 0.2
         protocol = json.loads(f.attrs["protocol"])
         f.attrs["protocol"] = json.dumps({**protocol, "max_strain": 0.2})
-    resumed = resume_ramp(part, progress=False)
+    resumed = resume_shear_ramp(part, progress=False)
     np.testing.assert_array_equal(resumed.strain, full.strain)
     np.testing.assert_array_equal(resumed.sigma_xy, full.sigma_xy)
 

@@ -50,7 +50,3 @@ def main(argv=None) -> int:
         print("\nvertexflow: interrupted; the trajectory keeps every recorded step: continue it "
               "with --resume", file=sys.stderr)
         return 130
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -12,7 +12,7 @@ import pytest
 
 import reference as ref
 import vertexflow as vf
-from vertexflow.geometry import compute_geometry
+from vertexflow.mesh import compute_geometry
 
 SHAPES = ("edge", "vertex_inertia", "area_inertia")
 R = ref.R_UNIT_HEX
@@ -211,7 +211,7 @@ def _assert_tissue_matches_reference(t, tol=1e-11):
     # half-edge vectors and lengths of every cell
     for c in range(t.n_cells):
         h0 = h = int(t.cell_he[c])
-        poly = t.cell_polygon(c)
+        poly = ref.cell_polygon(t, c)
         k = 0
         while True:
             np.testing.assert_allclose(geom.edge_vec[h], poly[(k + 1) % len(poly)] - poly[k],

@@ -1,17 +1,18 @@
-"""Tests of vertexflow.observables: exact lattice values and slow NumPy references."""
+"""Tests of vertexflow.analysis: exact lattice values and slow NumPy references."""
 
 import numpy as np
 import pytest
 
+import reference as ref
 import vertexflow as vf
-from vertexflow import observables as ob
+from vertexflow import analysis as ob
 from vertexflow.errors import ParameterError
 
 
 # ---------------------------------------------------------------------- meshes
 def honeycomb_patch(nx=5, ny=4, angle=0.0, shift=(0.0, 0.0)):
     """A free honeycomb patch of nx * ny regular unit-area hexagons, rotated by ``angle``."""
-    R = vf.builders.HEX_RADIUS
+    R = vf.tissues.HEX_RADIUS
     w = np.sqrt(3.0) * R
     corners_ang = np.deg2rad(90.0 + 60.0 * np.arange(6))
     corners = R * np.stack([np.cos(corners_ang), np.sin(corners_ang)], axis=1)
@@ -29,7 +30,7 @@ def shifted(tissue, shift):
     """The same periodic tissue translated by ``shift`` and wrapped into the box."""
     out = tissue.copy()
     out.positions = out.positions + np.asarray(shift)
-    vf.box.wrap_positions(out.positions, out.box.params)
+    out.box.wrap(out.positions)
     out.validate()
     return out
 
@@ -158,7 +159,7 @@ def test_psi6_honeycomb_across_periodic_boundary():
     hexa = shifted(vf.hexagonal(100, noise=0), (0.37, 0.29))
     centres = vf.compute_geometry(hexa).centre
     # cells do cross the boundary: some polygon reaches outside the box
-    reach = [hexa.cell_polygon(c).max(axis=0) for c in range(hexa.n_cells)]
+    reach = [ref.cell_polygon(hexa, c).max(axis=0) for c in range(hexa.n_cells)]
     assert np.max(np.array(reach)[:, 0]) > hexa.box.Lx
     assert centres.min() >= 0
     assert abs(ob.psi6(hexa) - 1.0) < 1e-12

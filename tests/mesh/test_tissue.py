@@ -5,7 +5,7 @@ import pytest
 
 import reference as ref
 import vertexflow as vf
-from vertexflow.geometry import compute_geometry
+from vertexflow.mesh import compute_geometry
 
 
 def _valid_tissues():
@@ -35,7 +35,7 @@ def test_valid_tissues_pass_and_satisfy_invariants(kind):
     # every cell polygon: unwrapped, first vertex in the box, consecutive vertices one edge apart
     geom = compute_geometry(t)
     for c in range(t.n_cells):
-        verts, poly = t.cell_vertices(c), t.cell_polygon(c)
+        verts, poly = t.cell_vertices(c), ref.cell_polygon(t, c)
         np.testing.assert_array_equal(poly[0], t.positions[verts[0]])
         d = t.box.displacement(t.positions[verts], poly)
         assert np.abs(d).max() < 1e-9  # each unwrapped point is an image of its vertex

@@ -18,9 +18,12 @@ from conftest import T1_RUN, assert_same_trajectory, quiet_run
 from vertexflow.cli import main
 from vertexflow.config import RunConfig
 from vertexflow.errors import TrajectoryError
-from vertexflow.runner import _simulation, build_tissue, model_from_config, resume_run
-from vertexflow.trajectory import (FORMAT, SCALAR_OBSERVABLES, SCHEMA_VERSION, TrajectoryWriter,
-                                   open_trajectory)
+from vertexflow.runner import simulation_from_config, build_tissue, model_from_config, resume_run
+from vertexflow.io.trajectory import FORMAT, SCHEMA_VERSION, TrajectoryWriter, open_trajectory
+
+#: The scalar series schema version 1 stores (spelled out: the table must keep them).
+SCALAR_OBSERVABLES = ("step", "time", "strain", "beta", "q", "psi6", "Z", "k_T1", "n_T1", "energy",
+                      "mean_area", "mean_perimeter", "rms_speed")
 
 
 # --------------------------------------------------------------------------- schema
@@ -106,10 +109,10 @@ def _simulate_with_writer(path, config):
     """Run ``config`` with Simulation + TrajectoryWriter directly; return the simulation."""
     tissue = build_tissue(config)
     model = model_from_config(config)
-    sim = _simulation(tissue, config)
+    sim = simulation_from_config(tissue, config)
     with TrajectoryWriter.create(path, tissue, model, config.to_dict(), config.seed,
                                  config.frame_every) as writer:
-        sim.run(config.steps, writer=writer)
+        sim.run(config.steps, writers=[writer])
     return sim
 
 
@@ -170,23 +173,23 @@ def test_t1_log(t1_run):
     with open_trajectory(path) as traj:
         log = traj.t1_log
         obs = traj.observables
-        T = len(log["step"])
+        T = len(log.step)
         assert T > 0, "the voronoi beta = 0.45 run should make T1 flips"
-        assert log["cells"].shape == (T, 4) and log["xy"].shape == (T, 2)
-        assert log["time"].shape == (T,)
+        assert log.cells.shape == (T, 4) and log.xy.shape == (T, 2)
+        assert log.time.shape == (T,)
         assert obs["n_T1"][-1] == T
         assert obs["n_T1"][0] == 0
         # n_T1 at a record counts the flips made before it (flips logged at step s happen
         # during s -> s + 1)
-        expected = [int(np.count_nonzero(log["step"] < s)) for s in obs["step"]]
+        expected = [int(np.count_nonzero(log.step < s)) for s in obs["step"]]
         np.testing.assert_array_equal(obs["n_T1"], expected)
-        assert np.all(np.diff(log["step"]) >= 0)
-        assert log["step"].min() >= 0 and log["step"].max() < config.steps
-        np.testing.assert_allclose(log["time"], log["step"] * config.dt, rtol=1e-12)
-        assert log["cells"].min() >= 0 and log["cells"].max() < config.cells
-        assert np.all(log["cells"][:, 0] != log["cells"][:, 1])
-        assert np.all(log["cells"][:, 2] != log["cells"][:, 3])
-        assert np.all(np.isfinite(log["xy"]))
+        assert np.all(np.diff(log.step) >= 0)
+        assert log.step.min() >= 0 and log.step.max() < config.steps
+        np.testing.assert_allclose(log.time, log.step * config.dt, rtol=1e-12)
+        assert log.cells.min() >= 0 and log.cells.max() < config.cells
+        assert np.all(log.cells[:, 0] != log.cells[:, 1])
+        assert np.all(log.cells[:, 2] != log.cells[:, 3])
+        assert np.all(np.isfinite(log.xy))
         assert np.any(obs["k_T1"] > 0)
 
 
@@ -194,7 +197,7 @@ def test_hexagonal_run_without_t1s_has_empty_log(hex_run):
     _, path = hex_run
     with open_trajectory(path) as traj:
         log = traj.t1_log
-        assert log["step"].shape == (0,) and log["cells"].shape == (0, 4)
+        assert log.step.shape == (0,) and log.cells.shape == (0, 4)
         assert np.all(traj.observables["n_T1"] == 0)
 
 

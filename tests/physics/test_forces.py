@@ -9,14 +9,14 @@ import pytest
 
 import reference as ref
 import vertexflow as vf
-from vertexflow.geometry import compute_geometry
+from vertexflow.mesh import compute_geometry
 
 SHAPES = ("edge", "vertex_inertia", "area_inertia")
 
 # Parameter sets: the defaults, and a stiffer perimeter with P0 near the rigidity
 # transition and A0 != 1 (so that both terms give forces of comparable size).
 MODELS = [
-    vf.VertexModel(),
+    vf.VertexModel(beta=0.0),
     vf.VertexModel(K_A=1.3, A0=1.1, K_P=0.4, P0=3.6, beta=0.5, shape_tensor="area_inertia"),
 ]
 
@@ -144,7 +144,7 @@ def test_pressure_pushes_a_free_cell_outward():
     t = vf.single_cell(noise=0.02, seed=4)
     p = 0.5
     f = vf.forces_from_cell_stress(t, -p * np.eye(2))
-    poly = t.cell_polygon(0)
+    poly = ref.cell_polygon(t, 0)
     np.testing.assert_allclose(f, p * ref.dA_dr(poly), atol=1e-14)
     outward = np.einsum("ik,ik->i", f, poly - poly.mean(axis=0))
     assert np.all(outward > 0)
@@ -172,7 +172,7 @@ def test_active_forces_cell_by_cell_identities(shape):
     assert np.abs(q).max() > 1e-2
     per_cell_sum = np.zeros((t.n_verts, 2))
     for c in range(t.n_cells):
-        verts, poly = t.cell_vertices(c), t.cell_polygon(c)
+        verts, poly = t.cell_vertices(c), ref.cell_polygon(t, c)
         # the cell's own forces from the reference dA/dr and the kernel's Q ...
         f_ref = beta * ref.dA_dr(poly) @ q[c].T
         # ... and from vertexflow, by giving only this cell the active stress -beta Q_J

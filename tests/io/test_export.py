@@ -7,15 +7,29 @@ import meshio
 import numpy as np
 import pytest
 
+import reference as ref
 import vertexflow as vf
 from conftest import quiet_run
 from vertexflow.config import RunConfig
 from vertexflow.errors import ParameterError, TrajectoryError
-from vertexflow.export import (CELL_FIELDS, export_trajectory, frame_mesh, read_xdmf,
-                               triangulate, unwrapped_polygons)
-from vertexflow.geometry import as_tensors, compute_geometry, elongation
+from vertexflow.io.export import (CELL_FIELDS, export_trajectory, frame_mesh, read_xdmf,
+                               triangulate)
+from vertexflow.mesh import as_tensors, compute_geometry, elongation
 
 TOL = 1e-12
+
+
+def assert_same_cell(points, tissue, c):
+    """``points`` is cell ``c`` unwrapped whole: the reference polygon (first vertex in the
+    box) moved by one periodic image shift, around a vertex mean inside the box."""
+    want = ref.cell_polygon(tissue, c)
+    shift = points - want
+    np.testing.assert_allclose(shift - shift[0], 0.0, rtol=0, atol=TOL)
+    np.testing.assert_allclose(ref.displacement(tissue.box, np.zeros(2), shift[0]), 0.0,
+                               rtol=0, atol=TOL)
+    if tissue.box.periodic:
+        mean = points.mean(axis=0)
+        assert -TOL <= mean[1] < tissue.box.Ly + TOL
 
 
 @pytest.fixture(scope="module")
@@ -82,8 +96,7 @@ def test_vtk_round_trip(run, tmp_path):
             assert np.all(mesh.points[:, 2] == 0)
             conn = [row for block in mesh.cells for row in block.data]
             for c, rows in zip(ids, conn):
-                np.testing.assert_allclose(mesh.points[rows, :2], tissue.cell_polygon(c),
-                                           rtol=0, atol=TOL)
+                assert_same_cell(mesh.points[rows, :2], tissue, c)
                 assert np.array_equal(mesh.point_data["vertex_id"][rows], tissue.cell_vertices(c))
                 assert polygon_area(mesh.points[rows, :2]) == pytest.approx(want["area"][c],
                                                                             abs=1e-12)
@@ -127,11 +140,11 @@ def test_unwrapping_in_a_sheared_box():
     tissue.positions[:, 0] += strain * tissue.positions[:, 1]
     tissue.box = tissue.box.with_strain(strain)
     tissue.validate()
-    points, offsets, vertex_id = unwrapped_polygons(tissue)
+    polys = vf.mesh.cell_polygons(tissue)
     for c in range(tissue.n_cells):
-        np.testing.assert_allclose(points[offsets[c]:offsets[c + 1]], tissue.cell_polygon(c),
-                                   rtol=0, atol=TOL)
-        assert np.array_equal(vertex_id[offsets[c]:offsets[c + 1]], tissue.cell_vertices(c))
+        assert_same_cell(polys.polygon(c), tissue, c)
+        assert np.array_equal(polys.vertex_id[polys.offsets[c]:polys.offsets[c + 1]],
+                              tissue.cell_vertices(c))
 
 
 # --------------------------------------------------------------------------- xdmf
@@ -166,8 +179,7 @@ def test_xdmf_round_trip(run, tmp_path, monkeypatch):
             for c in range(tissue.n_cells):
                 own = np.arange(offsets[c], offsets[c + 1])
                 assert set(tris[owner == c].ravel()) == set(own)  # the cell's own points only
-                np.testing.assert_allclose(mesh.points[own, :2], tissue.cell_polygon(c),
-                                           rtol=0, atol=TOL)
+                assert_same_cell(mesh.points[own, :2], tissue, c)
                 assert np.array_equal(mesh.point_data["vertex_id"][own], tissue.cell_vertices(c))
 
 

@@ -1,13 +1,14 @@
 """Dynamics: the time step, T1 transitions, the stress-free preparation and the physics
-numbers of MODEL.md (single free cell, 100-cell hexagonal tissue)."""
+numbers of docs/model.md (single free cell, 100-cell hexagonal tissue)."""
 
 import numpy as np
 import pytest
 
 import vertexflow as vf
-from vertexflow.preparation import prepare_stress_free, traceless_scale_factor
-from vertexflow.simulation import Simulation
-from vertexflow.topology import can_flip, flippable_edges, t1_flip
+from vertexflow.dynamics.preparation import prepare_stress_free, traceless_scale_factor
+from vertexflow.dynamics import Simulation, Writer
+from vertexflow._kernels.t1 import can_flip
+from vertexflow.physics import flippable_edges, t1_flip
 
 K_P, P0 = 0.02, 1.0
 
@@ -35,24 +36,21 @@ def test_one_step_is_explicit_euler():
 
 
 def test_records_at_multiples_of_record_every():
-    class Collect:
+    class Collect(Writer):
         def __init__(self):
             self.steps = []
 
         def has_step(self, step):
             return step in self.steps
 
-        def record(self, sim, obs, flips):
+        def record(self, obs, flips, tissue):
             self.steps.append(obs["step"])
 
-        def record_t1(self, sim, flips):
-            pass
-
     sink = Collect()
-    sim = Simulation(vf.hexagonal(100, seed=1), vf.VertexModel(), record_every=30)
-    sim.run(100, writer=sink)
+    sim = Simulation(vf.hexagonal(100, seed=1), vf.VertexModel(beta=0.0), record_every=30)
+    sim.run(100, writers=[sink])
     assert sink.steps == [0, 30, 60, 90]
-    sim.run(20, writer=sink)  # 100 -> 120
+    sim.run(20, writers=[sink])  # 100 -> 120
     assert sink.steps == [0, 30, 60, 90, 120]
     assert sim.step == 120 and sim.time == pytest.approx(1.2)
 
@@ -157,21 +155,18 @@ def test_run_logs_t1s_with_step_time_position_and_cells():
     tissue = vf.voronoi(100, seed=2)
     sim = Simulation(tissue, vf.VertexModel(beta=0.45), record_every=100)
 
-    class Log:
+    class Log(Writer):
         def __init__(self):
             self.flips = []
 
-        def has_step(self, step):
-            return False
+        def record(self, obs, flips, tissue):
+            self.record_t1(flips)
 
-        def record(self, s, obs, flips):
-            self.record_t1(s, flips)
-
-        def record_t1(self, s, flips):
+        def record_t1(self, flips):
             self.flips.append(flips)
 
     log = Log()
-    obs = sim.run(3000, writer=log)
+    obs = sim.run(3000, writers=[log])
     steps = np.concatenate([f.step for f in log.flips])
     cells = np.concatenate([f.cells for f in log.flips])
     assert steps.size > 0 and obs["n_T1"] == steps.size
@@ -185,7 +180,7 @@ def test_run_logs_t1s_with_step_time_position_and_cells():
 # ---------------------------------------------------------------------- preparation
 def test_scale_factor_makes_the_stress_traceless():
     tissue = vf.voronoi(200, seed=1)
-    model = vf.VertexModel()
+    model = vf.VertexModel(beta=0.0)
     lam = traceless_scale_factor(tissue, model)
     tissue.positions *= lam
     tissue.box = tissue.box.scaled(lam)
@@ -197,20 +192,20 @@ def test_stress_free_preparation(builder):
     tissue = builder(100, seed=2)
     report = prepare_stress_free(tissue, vf.VertexModel(beta=0.3))
     assert report.converged and report.rounds >= 1
-    assert np.abs(vf.VertexModel().tissue_stress(tissue)).max() < 0.01
+    assert np.abs(vf.VertexModel(beta=0.0).tissue_stress(tissue)).max() < 0.01
     tissue.validate()
 
 
 def test_preparation_refuses_a_free_tissue():
     with pytest.raises(vf.ParameterError, match="periodic box"):
-        prepare_stress_free(vf.single_cell(), vf.VertexModel())
+        prepare_stress_free(vf.single_cell(), vf.VertexModel(beta=0.0))
 
 
-# ---------------------------------------------------------------------- MODEL.md numbers
+# ---------------------------------------------------------------------- docs/model.md numbers
 def test_single_cell_stays_hexagonal_below_beta1():
     tissue, obs = relax_single_cell(0.19)
     assert obs["q"] < 1e-4
-    # regular hexagon of MODEL.md: A_h = 0.900659, P_h = 3.532690
+    # regular hexagon of docs/model.md: A_h = 0.900659, P_h = 3.532690
     assert obs["mean_area"] == pytest.approx(0.900659, abs=2e-6)
     assert obs["mean_perimeter"] == pytest.approx(3.532690, abs=2e-6)
 
@@ -248,7 +243,8 @@ def test_hexagonal_tissue_elongates_at_beta_025():
 
 
 def test_local_refresh_after_flips_equals_full_recompute():
-    from vertexflow.geometry import Geometry, fill_geometry, refresh_around
+    from vertexflow._kernels.geometry import refresh_around
+    from vertexflow.mesh.geometry import Geometry, fill_geometry
 
     tissue = vf.voronoi(150, seed=8)
     geom = Geometry.empty(tissue.n_half_edges, tissue.n_cells)

@@ -7,7 +7,7 @@ import pytest
 
 import vertexflow as vf
 from vertexflow.errors import ParameterError
-from vertexflow.topology import T1_RULES, apply_t1_rule, flippable_edges, t1_flip
+from vertexflow.physics import T1_RULES, apply_t1_rule, flippable_edges, t1_flip
 
 MESH = ("positions", "he_src", "he_tgt", "he_cell", "he_next", "he_prev", "he_twin", "cell_he")
 
@@ -46,7 +46,7 @@ def _length_rate(tissue, model, h):
 def test_rules_are_named_and_unknown_ones_refused():
     assert set(T1_RULES) == {"fixed", "double", "lengthening", "energy"}
     with pytest.raises(ParameterError, match="valid ones are fixed, double"):
-        vf.Simulation(vf.hexagonal(16, noise=0), vf.VertexModel(), t1_rule="always")
+        vf.Simulation(vf.hexagonal(16, noise=0), vf.VertexModel(beta=0.0), t1_rule="always")
     with pytest.raises(ParameterError, match="t1_rule"):
         vf.RunConfig(t1_rule="sometimes")
 
@@ -149,7 +149,7 @@ def test_passive_honeycomb_edge_is_flipped_by_fixed_but_kept_by_lengthening():
 @pytest.mark.parametrize("rule", sorted(T1_RULES))
 def test_long_active_runs_keep_every_mesh_invariant(rule):
     tissue = vf.hexagonal(36, seed=2)
-    vf.prepare_stress_free(tissue, vf.VertexModel())
+    vf.prepare_stress_free(tissue, vf.VertexModel(beta=0.0))
     vf.perturb(tissue, 0.01, seed=2)
     sim = vf.Simulation(tissue, vf.VertexModel(beta=0.4), t1_rule=rule, record_every=10_000)
     for _ in range(10):

@@ -8,7 +8,7 @@ import pytest
 
 from vertexflow.cli import main
 from vertexflow.config import RunConfig
-from vertexflow.trajectory import open_trajectory
+from vertexflow.io.trajectory import open_trajectory
 
 from conftest import run_cli
 
@@ -193,8 +193,8 @@ def test_resume_with_changed_physics_is_refused_and_leaves_the_file_alone(tmp_pa
         for name, values in obs_before.items():
             assert np.array_equal(traj.observables[name], values), \
                 f"a refused --resume must not drop records ({name})"
-        for name, values in log_before.items():
-            assert np.array_equal(traj.t1_log[name], values), name
+        for name in log_before.FIELDS:
+            assert np.array_equal(getattr(traj.t1_log, name), getattr(log_before, name)), name
 
 
 def test_resume_repeating_the_stored_values_is_accepted(tmp_path, capsys, small_file):

@@ -11,8 +11,9 @@ import pytest  # noqa: E402
 
 import vertexflow as vf  # noqa: E402
 from vertexflow.config import RunConfig  # noqa: E402
-from vertexflow.movie import write_movie  # noqa: E402
-from vertexflow.plotting import cell_values, draw_tissue, plot_observables, tissue_polygons  # noqa: E402
+from vertexflow.plot import write_movie  # noqa: E402
+from vertexflow.plot import plot_observables  # noqa: E402
+from vertexflow.plot.tissue import cell_values, draw_tissue, tissue_polygons  # noqa: E402
 from vertexflow.runner import resume_activity_ramp, run_activity_ramp  # noqa: E402
 
 from conftest import quiet_run, run_cli  # noqa: E402
@@ -34,7 +35,7 @@ def small_run(tmp_path_factory):
 @pytest.mark.parametrize("strain", [0.0, 0.3])
 def test_drawn_cells_are_whole_and_tile_the_box(strain):
     tissue = vf.voronoi(100, seed=3)
-    sim = vf.Simulation(tissue, vf.VertexModel())
+    sim = vf.Simulation(tissue, vf.VertexModel(beta=0.0))
     sim.set_strain(strain)
     fig, ax = plt.subplots()
     draw_tissue(tissue, ax=ax, color="area")
@@ -72,7 +73,7 @@ def test_cell_values():
     tissue = vf.hexagonal(100, noise=0)
     np.testing.assert_allclose(cell_values(tissue, "q"), 0.0, atol=1e-12)
     np.testing.assert_allclose(cell_values(tissue, "area"), 1.0)
-    model = vf.VertexModel()
+    model = vf.VertexModel(beta=0.0)
     sigma = model.cell_stress(tissue)
     np.testing.assert_allclose(cell_values(tissue, "pressure", model),
                                -0.5 * (sigma[:, 0, 0] + sigma[:, 1, 1]))
