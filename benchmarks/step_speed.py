@@ -24,8 +24,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 import vertexflow as vf  # noqa: E402
-from vertexflow.preparation import prepare_stress_free  # noqa: E402
-from vertexflow.simulation import Simulation  # noqa: E402
+from vertexflow.dynamics import Simulation, prepare_stress_free  # noqa: E402
 
 
 def time_steps(n_cells: int, steps: int, beta: float, repeats: int = 3) -> tuple[float, int]:

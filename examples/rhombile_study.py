@@ -43,7 +43,7 @@ def run_point(rule: str, beta: float, cells: int, steps: int, seed: int, record_
               average: int, out: str, snapshot: bool) -> dict:
     """One (rule, beta) point: the run of ``vertexflow run``; returns its table row."""
     import vertexflow as vf
-    from vertexflow.builders import perturb
+    from vertexflow.tissues import perturb
     from vertexflow.runner import model_from_config, prepared_tissue
 
     start = time.perf_counter()
@@ -55,7 +55,7 @@ def run_point(rule: str, beta: float, cells: int, steps: int, seed: int, record_
     else:
         config = vf.RunConfig(cells=cells, beta=beta, t1_rule=rule, seed=seed, steps=steps,
                               record_every=record_every)
-        tissue, _ = prepared_tissue(config, log=lambda *_: None)
+        tissue, _ = prepared_tissue(config)
     sim = vf.Simulation(tissue, model_from_config(config), dt=config.dt,
                         t1_threshold=config.t1_threshold, t1_rule=config.t1_rule,
                         record_every=record_every, z_threshold=config.z_threshold)
@@ -124,7 +124,7 @@ def plot(rows: list[dict], path: Path) -> None:
 def draw_snapshot(tissue, path: Path, title: str) -> None:
     """The tissue with orientation bars and the vertices of many-fold clusters in red."""
     from matplotlib.figure import Figure
-    from vertexflow.plotting import draw_tissue
+    from vertexflow.plot import draw_tissue
 
     fig = Figure(figsize=(5, 5), layout="constrained")
     draw_tissue(tissue, ax=fig.add_subplot(), bars=True, colorbar=False, title=title)

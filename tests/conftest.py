@@ -12,8 +12,8 @@ T1_RUN = dict(init="voronoi", cells=100, beta=0.45, steps=3000, seed=3, record_e
 
 
 def quiet_run(config: RunConfig, path, **kwargs):
-    """``start_run`` without progress bar or log lines."""
-    return start_run(config, path, progress=False, log=lambda *a, **k: None, **kwargs)
+    """``start_run`` as the library runs it: no progress bar, no log lines."""
+    return start_run(config, path, **kwargs)
 
 
 @pytest.fixture(scope="session")

@@ -183,7 +183,7 @@ def ramp_shear(sim: Simulation, strain_step: float = defaults.SHEAR_STRAIN_STEP,
     relax for ``relax``, record sigma_xy; up to ``max_strain`` total strain.  The first
     point is the current state (strain gamma_0).  A trajectory among ``writers`` should
     store a frame at every point (``frame_every`` equal to the relaxation steps), so that
-    :func:`vertexflow.runner.resume_ramp` can continue an interrupted ramp.
+    :func:`vertexflow.runner.resume_shear_ramp` can continue an interrupted ramp.
 
     ``curve = (strains, sigmas, n_T1s)`` continues a curve whose last point is the
     current state (used when resuming).

@@ -13,7 +13,7 @@ def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, psi, n_bond
     """Fill ``psi`` (C,) complex128 with Psi_j and ``n_bonds`` (C,) int64 with N_j.
 
     ``points, offsets, order`` are the unwrapped cell polygons of
-    :func:`~vertexflow.geometry.cell_polygons` and ``centre`` the vertex means.  Every
+    :func:`~vertexflow.mesh.cell_polygons` and ``centre`` the vertex means.  Every
     half-edge h of cell j whose twin belongs to a cell k (boundary half-edges with
     ``he_cell == -1`` are skipped) is one bond j -> k, with the exact centre difference
 
@@ -77,7 +77,7 @@ def vertex_cluster_kernel(points, offsets, order, he_src, threshold, labels):
 
     Candidate pairs are all pairs of vertices of a common cell, at their distance within
     the unwrapped cell polygon (``points, offsets, order`` of
-    :func:`~vertexflow.geometry.cell_polygons`; the minimum image for any cell smaller
+    :func:`~vertexflow.mesh.cell_polygons`; the minimum image for any cell smaller
     than half the box); a pair closer than ``threshold`` (strictly) is joined by
     union-find, and the clusters are the connected components.  Labels run
     0..n_clusters-1 in order of each cluster's lowest vertex index.

@@ -17,12 +17,12 @@ the flip log is half full so that Python can drain it.
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
 from .forces import distribute_forces, model_cell_coefficients
 from .geometry import geometry_kernel
 from .t1 import t1_sweep
+
 
 #: Status codes returned by :func:`advance`.
 OK, BAD_CELL, LOG_FULL = 0, 1, 2

@@ -3,10 +3,10 @@
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
 from .forces import A0, BETA, K_A, K_P, P0
+
 
 @njit(cache=True, error_model="numpy")
 def cell_stress_kernel(area, perimeter, q_edge, q_active, params, out):

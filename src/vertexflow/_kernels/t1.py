@@ -227,7 +227,7 @@ def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, loca
 def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter, q_active,
                   params, g0):
     """Force on the source vertex of half-edge ``g0`` (the rule of
-    :func:`~vertexflow.forces.distribute_forces`, summed over the edges leaving it)."""
+    :func:`~vertexflow._kernels.forces.distribute_forces`, summed over the edges leaving it)."""
     fx = 0.0
     fy = 0.0
     g = g0

@@ -23,7 +23,7 @@ def g6(tissue, bins=50, r_max=None) -> tuple[np.ndarray, np.ndarray]:
         g_6(r) = \\frac{\\mathrm{Re} \\langle \\Psi_i \\bar\\Psi_j \\rangle_{i \\ne j,\\,
                   |\\mathbf r_{ij}| \\in \\mathrm{bin}(r)}}{\\langle |\\Psi_i|^2 \\rangle_i}
 
-    (supplement, Eq. for g6 in Sec. "Bond-orientational correlation function"; MODEL.md
+    (supplement, Eq. for g6 in Sec. "Bond-orientational correlation function"; docs/model.md
     "Observables").  ``r_ij`` is the minimum-image distance between the vertex-averaged
     cell centres (units of sqrt(A0)); the numerator averages over all pairs i != j whose
     distance falls in the bin, the denominator over all cells.

@@ -19,7 +19,7 @@ class T1RateCounter:
 
         k_{T1}(t) = \\frac{N_{T1}(t - \\tau, t]}{N_{cells} \\, \\min(\\tau, t - t_0)}
 
-    (supplement Eq. for k_T1 and "Method for counting T1 transitions"; MODEL.md
+    (supplement Eq. for k_T1 and "Method for counting T1 transitions"; docs/model.md
     "Observables").  Units: 1 / (gamma/(K_A A0)) per cell.
 
     A T1 is *repeated*, and never counted in :meth:`rate`, when its set of four cells
