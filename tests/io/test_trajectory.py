@@ -321,3 +321,30 @@ def test_killed_run_is_readable_and_resumes_to_the_uninterrupted_result(tmp_path
         assert b.params == a.params
         np.testing.assert_array_equal(b.observables["step"], np.arange(0, target + 1, 50))
         assert_same_trajectory(a, b)
+
+
+def test_a_file_with_the_old_parameter_keys_resumes_bitwise(tmp_path, t1_run):
+    """Files of earlier versions store ka, kp, a0, p0; they are read and resumed."""
+    config, full = t1_run
+    path = tmp_path / "legacy.h5"
+    quiet_run(config.replace(steps=1500), path)
+    with h5py.File(path, "r+") as f:
+        params = json.loads(f.attrs["params"])
+        old = {"K_A": "ka", "K_P": "kp", "A0": "a0", "P0": "p0"}
+        f.attrs["params"] = json.dumps({old.get(k, k): v for k, v in params.items()})
+    with open_trajectory(path) as traj:
+        assert "p0" in traj.params and RunConfig.from_dict(traj.params).P0 == config.P0
+    resume_run(path, steps=config.steps, overrides={"P0": config.P0})
+    with open_trajectory(full) as a, open_trajectory(path) as b:
+        assert_same_trajectory(a, b)
+
+
+def test_writer_refuses_a_frame_interval_that_is_not_a_multiple_of_the_records(tmp_path):
+    config = RunConfig(cells=100, steps=300, seed=1, record_every=300, frame_every=300)
+    tissue = build_tissue(config)
+    sim = simulation_from_config(tissue, config)
+    with TrajectoryWriter.create(tmp_path / "w.h5", tissue, sim.model, config.to_dict(),
+                                 config.seed, frame_every=1000) as writer:
+        with pytest.raises(vf.ParameterError, match="frame_every = 1000 is not a multiple"):
+            sim.run(300, writers=[writer])
+        assert sim.step == 0  # refused before any step

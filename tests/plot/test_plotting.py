@@ -1,4 +1,4 @@
-"""Pictures, movies and the activity ramp."""
+"""Pictures and movies."""
 
 import matplotlib
 
@@ -14,7 +14,6 @@ from vertexflow.config import RunConfig  # noqa: E402
 from vertexflow.plot import write_movie  # noqa: E402
 from vertexflow.plot import plot_observables  # noqa: E402
 from vertexflow.plot.tissue import cell_values, draw_tissue, tissue_polygons  # noqa: E402
-from vertexflow.runner import resume_activity_ramp, run_activity_ramp  # noqa: E402
 
 from conftest import quiet_run, run_cli  # noqa: E402
 
@@ -122,29 +121,12 @@ def test_movie_frames_and_size(small_run, tmp_path):
     assert len(frames[0]) == 320 * 320 * 3
 
 
-def test_activity_ramp_records_beta_and_resumes(tmp_path):
-    config = RunConfig(cells=100, seed=4, record_every=100, frame_every=100)
-    full = run_activity_ramp(config, tmp_path / "full.h5", 0.2, 0.24, 0.02, 3.0,
-                             progress=False, log=lambda *a: None)
-    with vf.open_trajectory(full.path) as traj:
-        obs = traj.observables
-        np.testing.assert_allclose(np.unique(obs["beta"]), [0.2, 0.22, 0.24])
-        # beta changes at the start of each relaxation of 300 steps
-        np.testing.assert_allclose(obs["beta"][obs["step"] == 300], 0.2)
-        np.testing.assert_allclose(obs["beta"][obs["step"] == 400], 0.22)
-        assert traj.beta_at(850) == pytest.approx(0.24)
-        assert obs["step"][-1] == 900
-    short = run_activity_ramp(config, tmp_path / "part.h5", 0.2, 0.24, 0.02, 3.0,
-                              progress=False, log=lambda *a: None)
-    # truncate the file back to step 500 as if the run had been killed, then resume
-    import h5py
-
-    with h5py.File(short.path, "r+") as f:
-        for group in ("frames", "observables"):
-            keep = int(np.count_nonzero(f[group]["step"][...] <= 500))
-            for ds in f[group].values():
-                ds.resize(keep, axis=0)
-    resume_activity_ramp(short.path, progress=False)
-    with vf.open_trajectory(full.path) as a, vf.open_trajectory(short.path) as b:
-        for name in ("step", "beta", "q", "stress"):
-            np.testing.assert_array_equal(a.observables[name], b.observables[name])
+def test_pictures_leave_matplotlib_global_state_alone(small_run, tmp_path, monkeypatch):
+    backend, figures = matplotlib.get_backend(), plt.get_fignums()
+    monkeypatch.setattr(matplotlib, "use", lambda *a, **k: pytest.fail("switched the backend"))
+    write_movie(small_run, tmp_path / "g.mp4", stride=3, size=128)
+    ax = draw_tissue(vf.hexagonal(100, seed=1))
+    with vf.open_trajectory(small_run) as traj:
+        plot_observables(traj)
+    assert ax.figure.get_axes() and matplotlib.get_backend() == backend
+    assert plt.get_fignums() == figures  # nothing registered with pyplot

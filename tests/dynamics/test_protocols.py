@@ -1,0 +1,54 @@
+"""Protocols: the activity ramp of Movie S1, from the runner and the command line."""
+
+import h5py
+import numpy as np
+import pytest
+
+import vertexflow as vf
+from vertexflow.config import RunConfig
+from vertexflow.runner import resume_activity_ramp, run_activity_ramp
+
+from conftest import run_cli
+
+
+def test_activity_ramp_records_beta_and_resumes(tmp_path):
+    config = RunConfig(cells=100, seed=4, record_every=100, frame_every=100)
+    full = run_activity_ramp(config, tmp_path / "full.h5", 0.2, 0.24, 0.02, 3.0,
+                             progress=False)
+    with vf.open_trajectory(full.path) as traj:
+        obs = traj.observables
+        np.testing.assert_allclose(np.unique(obs["beta"]), [0.2, 0.22, 0.24])
+        # beta changes at the start of each relaxation of 300 steps
+        np.testing.assert_allclose(obs["beta"][obs["step"] == 300], 0.2)
+        np.testing.assert_allclose(obs["beta"][obs["step"] == 400], 0.22)
+        assert traj.beta_at(850) == pytest.approx(0.24)
+        assert obs["step"][-1] == 900
+    short = run_activity_ramp(config, tmp_path / "part.h5", 0.2, 0.24, 0.02, 3.0,
+                              progress=False)
+    # truncate the file back to step 500 as if the run had been killed, then resume
+    with h5py.File(short.path, "r+") as f:
+        for group in ("frames", "observables"):
+            keep = int(np.count_nonzero(f[group]["step"][...] <= 500))
+            for ds in f[group].values():
+                ds.resize(keep, axis=0)
+    resume_activity_ramp(short.path, progress=False)
+    with vf.open_trajectory(full.path) as a, vf.open_trajectory(short.path) as b:
+        for name in ("step", "beta", "q", "stress"):
+            np.testing.assert_array_equal(a.observables[name], b.observables[name])
+
+
+@pytest.mark.parametrize("command", ["activity-ramp", "ramp"])
+def test_activity_ramp_command_and_its_old_name(tmp_path, capsys, command):
+    out = tmp_path / f"{command}.h5"
+    code, stdout, err = run_cli(capsys, command, "--cells", "100", "--seed", "4",
+                                "--beta-start", "0.2", "--beta-end", "0.22", "--dbeta", "0.02",
+                                "--t-relax", "1", "--out", out, "--quiet")
+    assert code == 0, err
+    assert "beta = 0.22 at step 200" in stdout
+    with vf.open_trajectory(out) as traj:
+        np.testing.assert_allclose(np.unique(traj.observables["beta"]), [0.2, 0.22])
+
+
+def test_activity_ramp_help_names_the_old_name_as_an_alias(capsys):
+    code, out, _ = run_cli(capsys, "--help")
+    assert code == 0 and "activity-ramp" in out and "alias kept for one release" in out

@@ -1,0 +1,31 @@
+"""Initial tissues: the --init registry and input that must not be silently ignored."""
+
+import numpy as np
+import pytest
+
+import vertexflow as vf
+from vertexflow.tissues import INITS, builder
+
+
+def test_registry_builds_every_init_with_its_box_kind():
+    for name, kind in INITS.items():
+        tissue = kind.make(kind.default_cells if kind.n_cells else 100, 1)
+        tissue.validate()
+        assert tissue.box.periodic == kind.periodic, name
+    assert builder("single").n_cells == 1 and not builder("single").periodic
+    with pytest.raises(vf.ParameterError, match="valid values are hexagonal"):
+        builder("square")
+
+
+def test_from_arrays_refuses_a_strain_without_a_box():
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    with pytest.raises(vf.ParameterError, match="needs a periodic box"):
+        vf.from_arrays(square, [[0, 1, 2, 3]], strain=0.1)
+    assert vf.from_arrays(square, [[0, 1, 2, 3]]).box.periodic is False
+
+
+def test_hexagonal_refuses_a_count_that_contradicts_the_shape():
+    with pytest.raises(vf.ParameterError, match="makes 100 cells"):
+        vf.hexagonal(50, shape=(10, 10))
+    assert vf.hexagonal(100, shape=(10, 10), seed=1).n_cells == 100
+    assert vf.hexagonal(shape=(4, 6), seed=1).n_cells == 24
