@@ -68,7 +68,7 @@ def run_point(rule: str, beta: float, cells: int, steps: int, seed: int, record_
     np.savez_compressed(Path(out) / f"series_{name}.npz", **series, positions=tissue.positions,
                         halfedges=np.stack([tissue.he_src, tissue.he_tgt, tissue.he_cell,
                                             tissue.he_next, tissue.he_twin], 1),
-                        box=tissue.box.params[:3])
+                        box=tissue.box.vector[:3])
     if snapshot:
         draw_snapshot(tissue, Path(out) / f"snapshot_{name}.png", f"{rule}, beta = {beta:g}")
     flips = int(series["n_T1"][-1])

@@ -107,7 +107,7 @@ def test_local_refresh_after_flips_equals_full_recompute():
         t1_flip(tissue, h, 0.015)
     bad = refresh_around(tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_next,
                          tissue.he_prev, tissue.he_twin, tissue.he_cell, tissue.cell_he,
-                         tissue.box.params, 1, True, flipped, geom.edge_vec, geom.edge_len,
+                         tissue.box.vector, 1, True, flipped, geom.edge_vec, geom.edge_len,
                          geom.edge_inv, geom.area, geom.perimeter, geom.q_edge, geom.q_active,
                          geom.centre)
     assert bad == -1

@@ -3,7 +3,10 @@
 Kernels are module-level ``@njit(cache=True)`` functions; the public functions of the
 rooms above (``mesh``, ``physics``, ``analysis``, ``dynamics``) validate their input and
 call them.  Box maths (:mod:`.box`) is here too, so that every kernel sees periodicity
-through the same two functions.
+through the same two functions.  In kernel signatures ``box`` is the float64 vector
+:attr:`vertexflow.mesh.Box.vector` and ``params`` the vector
+:attr:`vertexflow.physics.VertexModel.vector`; everything else is a flat array of the
+tissue (:class:`vertexflow.mesh.Tissue`) or of its geometry.
 
 Numba keys a cached kernel on its own source file only, so an edit to a kernel that
 another file inlines or calls would leave stale compiled code behind.  At import, this

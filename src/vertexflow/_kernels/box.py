@@ -1,7 +1,7 @@
 """Minimum image and wrapping: the only kernels where periodicity enters the code.
 
 Every kernel receives the box as the float64 vector ``[Lx, Ly, strain, periodic, 1/Lx,
-1/Ly]`` (:attr:`vertexflow.mesh.Box.params`).  :func:`min_image` is the displacement
+1/Ly]`` (:attr:`vertexflow.mesh.Box.vector`).  :func:`min_image` is the displacement
 between two points, :func:`wrap` the image of a point in the primary cell, in the spirit of
 jax-md's ``space`` module (docs/model.md, "Boxes").
 """

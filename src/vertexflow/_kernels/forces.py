@@ -1,7 +1,7 @@
 """Force kernels: the one force rule of docs/model.md, "Forces", and the energy.
 
 ``params`` is the float64 vector ``[K_A, A0, K_P, P0, beta]``
-(:attr:`vertexflow.physics.VertexModel.params`); the constants below index it.
+(:attr:`vertexflow.physics.VertexModel.vector`); the constants below index it.
 """
 
 from __future__ import annotations

@@ -82,7 +82,7 @@ def g6(tissue, bins=50, r_max=None) -> tuple[np.ndarray, np.ndarray]:
     psi = cell_hexatic(tissue)
     sums = np.zeros(edges.shape[0] - 1)
     counts = np.zeros(edges.shape[0] - 1, dtype=np.int64)
-    g6_kernel(np.ascontiguousarray(geom.centre), psi, box.params, edges, uniform, sums,
+    g6_kernel(np.ascontiguousarray(geom.centre), psi, box.vector, edges, uniform, sums,
               counts)
     norm = float(np.mean(np.abs(psi) ** 2))
     with np.errstate(invalid="ignore", divide="ignore"):

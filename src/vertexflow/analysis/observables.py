@@ -81,7 +81,7 @@ def _forces(s: State) -> np.ndarray:
     g, t = s.geometry, s.tissue
     area_stress = np.empty((t.n_cells, 3))
     tension = np.empty(t.n_cells)
-    model_cell_coefficients(g.area, g.perimeter, g.q_active, s.model.params, area_stress, tension)
+    model_cell_coefficients(g.area, g.perimeter, g.q_active, s.model.vector, area_stress, tension)
     forces = np.empty((t.n_verts, 2))
     distribute_forces(t.he_src, t.he_tgt, t.he_cell, t.he_twin, t.edges, g.edge_vec, g.edge_inv,
                       area_stress, tension, forces)
@@ -91,7 +91,7 @@ def _forces(s: State) -> np.ndarray:
 def _stress(s: State) -> np.ndarray:
     g = s.geometry
     out = np.empty((s.tissue.n_cells, 3))
-    xx, xy, yy = cell_stress_kernel(g.area, g.perimeter, g.q_edge, g.q_active, s.model.params, out)
+    xx, xy, yy = cell_stress_kernel(g.area, g.perimeter, g.q_edge, g.q_active, s.model.vector, out)
     return np.array([[xx, xy], [xy, yy]])
 
 
@@ -135,7 +135,7 @@ for _entry in (
                "rate of non-repeated T1s over the window tau", label=r"$k_{T1}$"),
     Observable("n_T1", lambda s: s.t1.n_total, "i8", "1", "all T1 flips so far, repeats included"),
     Observable("energy", lambda s: energy_kernel(s.geometry.area, s.geometry.perimeter,
-                                                 s.model.params), "f8", "K_A A0^2",
+                                                 s.model.vector), "f8", "K_A A0^2",
                "vertex-model energy E", label="energy"),
     Observable("stress", _stress, "f8", "K_A A0", "tissue stress (2x2), active part included",
                shape=(2, 2), label=r"$\sigma$"),

@@ -175,7 +175,7 @@ class Simulation:
         strain_step = require_number("strain_rate", strain_rate) * self.dt
         if strain_step and not t.box.periodic:
             raise ParameterError("a free boundary (no box) cannot be sheared; use a periodic box")
-        box = t.box.params  # the kernel updates its strain under a shear rate
+        box = t.box.vector  # the kernel updates its strain under a shear rate
         target = self.step + int(n_steps)
         last = None
         if self.step % self.record_every == 0:
@@ -194,7 +194,7 @@ class Simulation:
                 g = self._geom
                 done, status, cell, n_logged = integrate.advance(
                     t.positions, t.he_src, t.he_tgt, t.he_cell, t.he_next, t.he_prev, t.he_twin,
-                    t.cell_he, t.edges, box, self.model.params, self.model.shape_code,
+                    t.cell_he, t.edges, box, self.model.vector, self.model.shape_code,
                     self.dt / self.gamma, strain_step, stop - self.step, self._t1_code,
                     self.t1_threshold, self.t1_new_length, g.edge_vec, g.edge_len, g.edge_inv,
                     g.area, g.perimeter, g.q_edge, g.q_active, g.centre, self._area_stress,
@@ -203,7 +203,7 @@ class Simulation:
                 failed_at = self.step + done
                 self.step += done
                 if strain_step:
-                    t.box = Box.from_params(box)
+                    t.box = Box.from_vector(box)
                 t.box.wrap(t.positions)
                 pending.append(self._drain(n_logged))
                 bar.update(done)

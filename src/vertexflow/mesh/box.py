@@ -1,6 +1,6 @@
 """The simulation box: every geometric computation goes through it.
 
-A box is a small immutable object with a float64 parameter vector ``box.params``
+A box is a small immutable object with a float64 parameter vector ``box.vector``
 ``[Lx, Ly, strain, periodic, 1/Lx, 1/Ly]`` that the numba kernels receive; the minimum
 image and the wrapping of points are the kernels of :mod:`vertexflow._kernels.box`.
 Three boundary conditions share this one abstraction (docs/model.md, "Boxes"):
@@ -56,7 +56,7 @@ class Box:
         return cls(0.0, 0.0, 0.0, False)
 
     @property
-    def params(self) -> np.ndarray:
+    def vector(self) -> np.ndarray:
         """The vector ``[Lx, Ly, strain, periodic, 1/Lx, 1/Ly]`` passed to the numba kernels."""
         if not self.periodic:
             return np.zeros(6)
@@ -86,12 +86,12 @@ class Box:
         if not self.periodic:
             return d
         flat = np.ascontiguousarray(d.reshape(-1, 2))
-        min_image_array(flat, self.params)
+        min_image_array(flat, self.vector)
         return flat.reshape(d.shape)
 
     def wrap(self, positions: np.ndarray) -> None:
         """Wrap the points ``positions`` (n, 2) into the primary cell, in place."""
-        wrap_positions(positions, self.params)
+        wrap_positions(positions, self.vector)
 
     @property
     def row(self) -> np.ndarray:
@@ -102,9 +102,9 @@ class Box:
         return {"Lx": self.Lx, "Ly": self.Ly, "strain": self.strain, "periodic": self.periodic}
 
     @classmethod
-    def from_params(cls, params) -> "Box":
-        """Inverse of :attr:`params`."""
-        Lx, Ly, strain, periodic = (float(v) for v in params[:4])
+    def from_vector(cls, vector) -> "Box":
+        """Inverse of :attr:`vector`."""
+        Lx, Ly, strain, periodic = (float(v) for v in vector[:4])
         if periodic:
             return cls.periodic_box(Lx, Ly, strain)
         return cls.free()

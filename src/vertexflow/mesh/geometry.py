@@ -66,7 +66,7 @@ def fill_geometry(tissue, geom: Geometry, shape_code: int) -> int:
     """Run :func:`geometry_kernel` on ``tissue`` into ``geom``; return the bad cell or -1."""
     return geometry_kernel(
         tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_next, tissue.he_twin,
-        tissue.cell_he, tissue.edges, tissue.box.params, shape_code, True, geom.edge_vec,
+        tissue.cell_he, tissue.edges, tissue.box.vector, shape_code, True, geom.edge_vec,
         geom.edge_len, geom.edge_inv, geom.area, geom.perimeter, geom.q_edge, geom.q_active,
         geom.centre, 0.0,
     )[0]

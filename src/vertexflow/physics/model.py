@@ -70,7 +70,7 @@ class VertexModel:
 
     # ------------------------------------------------------------------ helpers
     @property
-    def params(self) -> np.ndarray:
+    def vector(self) -> np.ndarray:
         """``[K_A, A0, K_P, P0, beta]`` as the float64 vector the kernels read."""
         return np.array([self.K_A, self.A0, self.K_P, self.P0, self.beta], dtype=np.float64)
 
@@ -94,11 +94,11 @@ class VertexModel:
     def energy(self, tissue) -> float:
         """Mechanical energy E (units K_A A0^2); the active stress has no energy."""
         geom = self.geometry(tissue)
-        return float(energy_kernel(geom.area, geom.perimeter, self.params))
+        return float(energy_kernel(geom.area, geom.perimeter, self.vector))
 
     def forces(self, tissue, geom: Geometry | None = None) -> np.ndarray:
         """Total vertex forces ``F = -dE/dr + beta sum_J Q_J . dA_J/dr``, shape (n_verts, 2)."""
-        return _model_forces(tissue, self.params, geom or self.geometry(tissue))
+        return _model_forces(tissue, self.vector, geom or self.geometry(tissue))
 
     def passive_forces(self, tissue) -> np.ndarray:
         """``-dE/dr``, the standard vertex-model forces (units K_A A0^(3/2))."""

@@ -28,7 +28,7 @@ def cell_stress(tissue, model) -> np.ndarray:
     """Batchelor stress of every cell, (n_cells, 2, 2), units K_A A0."""
     geom = compute_geometry(tissue, model.shape_tensor)
     out = np.empty((tissue.n_cells, 3))
-    cell_stress_kernel(geom.area, geom.perimeter, geom.q_edge, geom.q_active, model.params, out)
+    cell_stress_kernel(geom.area, geom.perimeter, geom.q_edge, geom.q_active, model.vector, out)
     return np.stack([np.stack([out[:, 0], out[:, 1]], -1), np.stack([out[:, 1], out[:, 2]], -1)], 1)
 
 
@@ -37,4 +37,4 @@ def tissue_stress(tissue, model) -> np.ndarray:
     geom = compute_geometry(tissue, model.shape_tensor)
     out = np.empty((tissue.n_cells, 3))
     return _as_matrix(*cell_stress_kernel(geom.area, geom.perimeter, geom.q_edge,
-                                          geom.q_active, model.params, out))
+                                          geom.q_active, model.vector, out))

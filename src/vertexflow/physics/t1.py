@@ -128,7 +128,7 @@ def t1_flip(tissue, half_edge: int, new_length: float) -> tuple[int, int, int, i
             "(flippable_edges(tissue) lists the edges that can be flipped)"
         )
     cells = t1_cells(tissue.he_cell, tissue.he_next, tissue.he_prev, tissue.he_twin, h)
-    flip_edge(*_arrays(tissue), tissue.box.params, h, float(new_length))
+    flip_edge(*_arrays(tissue), tissue.box.vector, h, float(new_length))
     return tuple(int(c) for c in cells)
 
 
@@ -156,8 +156,8 @@ def apply_t1_rule(tissue, model, rule: str = DEFAULT_T1_RULE, threshold: float =
     log_edge = np.zeros(capacity, dtype=np.int64)
     log_cells = np.zeros((capacity, LOG_CELLS), dtype=np.int64)
     log_xy = np.zeros((capacity, 2))
-    n, _ = t1_sweep(*_arrays(tissue), edges, tissue.box.params, code, float(threshold), new_length,
-                    model.params, model.shape_code, geom.edge_vec, geom.edge_len, geom.edge_inv,
+    n, _ = t1_sweep(*_arrays(tissue), edges, tissue.box.vector, code, float(threshold), new_length,
+                    model.vector, model.shape_code, geom.edge_vec, geom.edge_len, geom.edge_inv,
                     geom.area, geom.perimeter, geom.q_edge, geom.q_active, geom.centre,
                     log_edge, log_cells, log_xy, 0)
     return log_cells[:n].copy()
