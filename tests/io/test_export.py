@@ -12,8 +12,8 @@ import vertexflow as vf
 from conftest import quiet_run
 from vertexflow.config import RunConfig
 from vertexflow.errors import ParameterError, TrajectoryError
-from vertexflow.io.export import (CELL_FIELDS, export_trajectory, frame_mesh, read_xdmf,
-                               triangulate)
+from vertexflow.io.export import export_trajectory, read_xdmf
+from vertexflow.io.meshes import CELL_FIELDS, frame_mesh, triangulate
 from vertexflow.mesh import as_tensors, compute_geometry, elongation
 
 TOL = 1e-12

@@ -62,184 +62,26 @@ from __future__ import annotations
 import numbers
 import os
 import re
-from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree as ET
 from xml.sax.saxutils import quoteattr
 
-import numpy as np
+import h5py
+import meshio
+import meshio.xdmf
 
 from .._progress import progress_bar
 from ..errors import ParameterError, TrajectoryError
-from ..mesh import as_tensors, cell_polygons, elongation
 from ..validation import require_integer
+from .meshes import frame_mesh
 from .trajectory import FORMAT as TRAJECTORY_FORMAT
 from .trajectory import Trajectory, open_trajectory
-
-try:
-    import meshio
-    import meshio.xdmf
-except ImportError:  # pragma: no cover - meshio is a dependency
-    meshio = None
 
 #: Export formats and what they write.
 FORMATS = {
     "vtk": "one .vtu file per frame and a ParaView .pvd collection",
     "xdmf": "one .xdmf time series with its .h5 data file",
 }
-
-#: Names of the per-cell data arrays, in the order they are written.
-CELL_FIELDS = ("cell_id", "sides", "area", "perimeter", "q", "Q", "stress")
-
-
-# --------------------------------------------------------------------------- one frame
-@dataclass
-class FrameMesh:
-    """One frame as per-cell polygons (see the module docstring for the layout).
-
-    Attributes
-    ----------
-    points : (N, 3) float64
-        The unwrapped vertices of every cell, cell after cell, ``z = 0`` (sqrt(A0)).
-    offsets : (C + 1,) int64
-        Cell ``c`` owns ``points[offsets[c]:offsets[c + 1]]`` (counterclockwise).
-    vertex_id : (N,) int64
-        The tissue vertex each point copies.
-    cell_data : dict of name -> (C,) or (C, 9) arrays
-        The fields of :data:`CELL_FIELDS`, indexed by cell.
-    """
-
-    points: np.ndarray
-    offsets: np.ndarray
-    vertex_id: np.ndarray
-    cell_data: dict
-
-    @property
-    def n_cells(self) -> int:
-        return int(self.offsets.shape[0] - 1)
-
-    @property
-    def sides(self) -> np.ndarray:
-        return np.diff(self.offsets)
-
-    def polygon(self, cell: int) -> np.ndarray:
-        """The (k, 2) unwrapped polygon of ``cell``."""
-        return self.points[self.offsets[cell]:self.offsets[cell + 1], :2]
-
-    def polygon_blocks(self) -> tuple[list, dict]:
-        """``(cells, cell_data)`` for meshio: one ``"polygon"`` block per side count."""
-        sides = self.sides
-        cells, data = [], {name: [] for name in self.cell_data}
-        for k in np.unique(sides):
-            members = np.flatnonzero(sides == k)
-            conn = self.offsets[members][:, None] + np.arange(k)
-            cells.append(meshio.CellBlock("polygon", conn))
-            for name, values in self.cell_data.items():
-                data[name].append(values[members])
-        return cells, data
-
-    def triangle_blocks(self) -> tuple[list, dict]:
-        """``(cells, cell_data)`` for meshio: every cell cut into ``sides - 2`` triangles
-        (one ``"triangle"`` block, cells in order), each carrying its cell's data."""
-        tris, owner = triangulate(self.points[:, :2], self.offsets)
-        cells = [meshio.CellBlock("triangle", tris)]
-        data = {name: [values[owner]] for name, values in self.cell_data.items()}
-        return cells, data
-
-
-def _embed(tensors: np.ndarray) -> np.ndarray:
-    """(C, 2, 2) tensors as (C, 9) row-major 3x3 tensors with zero z row and column."""
-    out = np.zeros((tensors.shape[0], 3, 3))
-    out[:, :2, :2] = tensors
-    return out.reshape(-1, 9)
-
-
-def frame_mesh(tissue, model) -> FrameMesh:
-    """The polygon mesh and per-cell data of ``tissue`` under ``model``
-    (a :class:`VertexModel`: its shape tensor gives ``q`` and ``Q``, its parameters the
-    stress)."""
-    geom = model.geometry(tissue)
-    polys = cell_polygons(tissue, geom)
-    points = np.zeros((polys.points.shape[0], 3))
-    points[:, :2] = polys.points
-    cell_data = {
-        "cell_id": np.arange(tissue.n_cells, dtype=np.int64),
-        "sides": polys.sides.astype(np.int64),
-        "area": geom.area.copy(),
-        "perimeter": geom.perimeter.copy(),
-        "q": elongation(geom.q_active),
-        "Q": _embed(as_tensors(geom.q_active)),
-        "stress": _embed(model.cell_stress(tissue)),
-    }
-    return FrameMesh(points, polys.offsets, polys.vertex_id, cell_data)
-
-
-# --------------------------------------------------------------------------- triangles
-def _cross(a, b, c) -> float:
-    return (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0])
-
-
-def _inside(p, a, b, c) -> bool:
-    """``p`` inside or on the counterclockwise triangle ``abc``."""
-    return _cross(a, b, p) >= 0 and _cross(b, c, p) >= 0 and _cross(c, a, p) >= 0
-
-
-def ear_clip(polygon) -> np.ndarray:
-    """Triangles (k - 2, 3) of local vertex indices tiling the simple counterclockwise
-    ``polygon`` (k, 2), convex or not (ear clipping; counterclockwise triangles)."""
-    pts = [tuple(map(float, p)) for p in np.asarray(polygon)[:, :2]]
-    idx = list(range(len(pts)))
-    out = []
-    while len(idx) > 3:
-        m = len(idx)
-        ear = None
-        for a in range(m):
-            i0, i1, i2 = idx[a - 1], idx[a], idx[(a + 1) % m]
-            if _cross(pts[i0], pts[i1], pts[i2]) <= 0:
-                continue  # reflex (or straight) vertex
-            if any(_inside(pts[j], pts[i0], pts[i1], pts[i2])
-                   for j in idx if j not in (i0, i1, i2)):
-                continue
-            ear = a
-            break
-        if ear is None:  # degenerate polygon (collinear runs): clip the most convex vertex
-            ear = max(range(m), key=lambda a: _cross(pts[idx[a - 1]], pts[idx[a]],
-                                                     pts[idx[(a + 1) % m]]))
-        out.append((idx[ear - 1], idx[ear], idx[(ear + 1) % m]))
-        del idx[ear]
-    out.append(tuple(idx))
-    return np.asarray(out, dtype=np.int64)
-
-
-def triangulate(points, offsets) -> tuple[np.ndarray, np.ndarray]:
-    """Cut every polygon ``points[offsets[c]:offsets[c + 1]]`` into triangles.
-
-    Returns ``(triangles (T, 3) of point indices, owner (T,) cell of each)``, cell after
-    cell.  Strictly convex cells are fanned from their first vertex (vectorized), the
-    others ear-clipped.
-    """
-    points = np.asarray(points)[:, :2]
-    sides = np.diff(offsets)
-    tri_parts, owner_parts = [], []
-    for k in np.unique(sides):
-        members = np.flatnonzero(sides == k)
-        idx = offsets[members][:, None] + np.arange(k)
-        p = points[idx]
-        e = np.roll(p, -1, axis=1) - p  # edge j runs from vertex j to j + 1
-        turn = np.roll(e, 1, axis=1)[..., 0] * e[..., 1] - np.roll(e, 1, axis=1)[..., 1] * e[..., 0]
-        convex = np.all(turn > 0, axis=1)
-        j = np.arange(1, k - 1)
-        fan = np.stack([np.zeros_like(j), j, j + 1], axis=1)  # (k - 2, 3)
-        if convex.any():
-            tri_parts.append((idx[convex][:, fan]).reshape(-1, 3))
-            owner_parts.append(np.repeat(members[convex], k - 2))
-        for row in np.flatnonzero(~convex):
-            tri_parts.append(idx[row][ear_clip(p[row])])
-            owner_parts.append(np.full(k - 2, members[row]))
-    tris = np.concatenate(tri_parts).astype(np.int64)
-    owner = np.concatenate(owner_parts).astype(np.int64)
-    order = np.argsort(owner, kind="stable")
-    return tris[order], owner[order]
 
 
 # --------------------------------------------------------------------------- writers
@@ -275,36 +117,32 @@ def write_pvd(path, entries) -> Path:
     return path
 
 
-if meshio is not None:
-    class _MovingMeshWriter(meshio.xdmf.TimeSeriesWriter):
-        """meshio's XDMF time-series writer for a mesh that changes at every step.
+class _MovingMeshWriter(meshio.xdmf.TimeSeriesWriter):
+    """meshio's XDMF time-series writer for a mesh that changes at every step.
 
-        meshio 5.3.5 writes one mesh that all steps share (``xi:include``) and creates the
-        ``.h5`` file in the working directory.  Here every step is a ``Uniform`` grid of
-        the temporal collection with its own Geometry and Topology, and the ``.h5`` lies
-        next to the ``.xdmf`` (the ``.xdmf`` names it relative to itself).
-        """
+    meshio 5.3.5 writes one mesh that all steps share (``xi:include``) and creates the
+    ``.h5`` file in the working directory.  Here every step is a ``Uniform`` grid of
+    the temporal collection with its own Geometry and Topology, and the ``.h5`` lies
+    next to the ``.xdmf`` (the ``.xdmf`` names it relative to itself).
+    """
 
-        def __enter__(self):
-            import h5py
+    def __enter__(self):
+        self.h5_filename = str(self.filename.with_suffix(".h5"))
+        self.h5_file = h5py.File(self.h5_filename, "w")
+        return self
 
-            self.h5_filename = str(self.filename.with_suffix(".h5"))
-            self.h5_file = h5py.File(self.h5_filename, "w")
-            return self
-
-        def write_step(self, name: str, time: float, points, cells, point_data, cell_data):
-            grid = ET.SubElement(self.collection, "Grid", Name=name, GridType="Uniform")
-            ET.SubElement(grid, "Time", Value=repr(float(time)))
-            self.points(grid, points)
-            self.cells(cells, grid)
-            self.point_data(point_data, grid)
-            self.cell_data(cell_data, grid)
+    def write_step(self, name: str, time: float, points, cells, point_data, cell_data):
+        grid = ET.SubElement(self.collection, "Grid", Name=name, GridType="Uniform")
+        ET.SubElement(grid, "Time", Value=repr(float(time)))
+        self.points(grid, points)
+        self.cells(cells, grid)
+        self.point_data(point_data, grid)
+        self.cell_data(cell_data, grid)
 
 
 def read_xdmf(path) -> list:
     """Read an XDMF export back with meshio: a list of ``(time, meshio.Mesh)``, each step
     with its own mesh (meshio's ``TimeSeriesReader`` alone reads the first mesh only)."""
-    _require_meshio()
     out = []
     with meshio.xdmf.TimeSeriesReader(os.fspath(path)) as reader:
         for k in range(reader.num_steps):
@@ -317,11 +155,6 @@ def read_xdmf(path) -> list:
 
 
 # --------------------------------------------------------------------------- entry point
-def _require_meshio() -> None:
-    if meshio is None:
-        raise ParameterError("exporting needs the meshio package; install it: pip install meshio")
-
-
 def _select_frames(n_frames: int, frames, stride, source: str) -> list[int]:
     stride = require_integer("stride", stride, 1)
     if frames is None:
@@ -429,7 +262,6 @@ def export_trajectory(path, out, format: str = "vtk", stride: int = 1, frames=No
     -------
     >>> export_trajectory("run.h5", "paraview/run", format="vtk", stride=10)  # doctest: +SKIP
     """
-    _require_meshio()
     if format not in FORMATS:
         choices = "; ".join(f"{name!r} ({what})" for name, what in FORMATS.items())
         raise ParameterError(f"format = {format!r}; valid formats are {choices}")
