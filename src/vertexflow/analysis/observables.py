@@ -131,7 +131,7 @@ for _entry in (
                label=r"$\psi_6$"),
     Observable("Z", lambda s: coordination(s.tissue, s.z_threshold, s.geometry), "f8", "1",
                "mean coordination of vertex clusters", label="Z"),
-    Observable("k_T1", lambda s: s.t1.rate(s.time), "f8", "1/(cell time)",
+    Observable("k_T1", lambda s: s.t1.rate(s.time), "f8", "per cell per unit time",
                "rate of non-repeated T1s over the window tau", label=r"$k_{T1}$"),
     Observable("n_T1", lambda s: s.t1.n_total, "i8", "1", "all T1 flips so far, repeats included"),
     Observable("energy", lambda s: energy_kernel(s.geometry.area, s.geometry.perimeter,
@@ -143,7 +143,7 @@ for _entry in (
     Observable("mean_perimeter", lambda s: s.geometry.perimeter.mean(), "f8", "sqrt(A0)",
                "mean cell perimeter"),
     Observable("rms_speed", lambda s: np.sqrt(np.mean(np.sum(_forces(s) ** 2, axis=1))) / s.gamma,
-               "f8", "sqrt(A0) K_A A0/gamma", "rms vertex speed sqrt(<|F_i|^2>)/gamma"),
+               "f8", "sqrt(A0) K_A A0/gamma", "rms vertex speed, sqrt(mean of F_i^2)/gamma"),
 ):
     register(_entry)
 
@@ -178,7 +178,8 @@ def measure(state: State) -> Observables:
 
 
 def markdown_table() -> str:
-    """The README's table of recorded observables (one row per entry)."""
+    """The README's table of recorded observables (one row per entry; a test checks that
+    the README holds exactly this)."""
     rows = ["| observable | stored as | unit | meaning |", "|---|---|---|---|"]
     for o in OBSERVABLES.values():
         kind = {"f8": "float64", "i8": "int64"}[o.dtype]

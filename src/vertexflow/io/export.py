@@ -214,8 +214,6 @@ def _output_prefix(out, format: str) -> Path:
 
 def _may_be_trajectory(path: Path) -> bool:
     """Whether the existing HDF5 file ``path`` is (or, unreadable, might be) a trajectory."""
-    import h5py
-
     try:
         with h5py.File(path, "r") as f:
             return f.attrs.get("format") == TRAJECTORY_FORMAT
