@@ -35,3 +35,13 @@ def require_choice(name: str, value, options) -> str:
     if value not in options:
         raise ParameterError(f"{name} = {value!r}; valid values are {', '.join(options)}")
     return value
+
+
+def lookup(what: str, value, table: dict):
+    """``table[value]``; an unknown ``value`` is refused naming the valid keys."""
+    try:
+        return table[value]
+    except (KeyError, TypeError):
+        raise ParameterError(
+            f"unknown {what} {value!r}; valid ones are {', '.join(table)}"
+        ) from None

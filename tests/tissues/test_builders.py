@@ -13,7 +13,7 @@ def test_registry_builds_every_init_with_its_box_kind():
         tissue.validate()
         assert tissue.box.periodic == kind.periodic, name
     assert builder("single").n_cells == 1 and not builder("single").periodic
-    with pytest.raises(vf.ParameterError, match="valid values are hexagonal"):
+    with pytest.raises(vf.ParameterError, match="unknown init .square.; valid ones are hexagonal"):
         builder("square")
 
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._kernels.geometry import _polygons_kernel, geometry_kernel
-from ..errors import ParameterError
+from ..validation import lookup
 
 #: Names of the shape tensors and the integer codes the kernels use.
 SHAPE_TENSORS = {"edge": 0, "vertex_inertia": 1, "area_inertia": 2}
@@ -30,12 +30,7 @@ SHAPE_TENSORS = {"edge": 0, "vertex_inertia": 1, "area_inertia": 2}
 
 def shape_tensor_code(name: str) -> int:
     """The kernel code of the shape tensor ``name``; a clear error for an unknown name."""
-    try:
-        return SHAPE_TENSORS[name]
-    except KeyError:
-        raise ParameterError(
-            f"unknown shape tensor {name!r}; valid ones are {', '.join(SHAPE_TENSORS)}"
-        ) from None
+    return lookup("shape tensor", name, SHAPE_TENSORS)
 
 
 @dataclass

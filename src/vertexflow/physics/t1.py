@@ -58,6 +58,7 @@ from .._kernels.t1 import (DOUBLE, ENERGY, FIXED, LENGTHENING, LOG_CELLS, can_fl
                            t1_cells, t1_sweep)
 from ..defaults import DEFAULT_T1_RULE, T1_NEW_LENGTH_FACTOR, T1_THRESHOLD
 from ..errors import ParameterError
+from ..validation import lookup
 
 #: The T1 rules (see the module docstring) and the integer codes the kernels use.
 T1_RULES = {"fixed": FIXED, "double": DOUBLE, "lengthening": LENGTHENING, "energy": ENERGY}
@@ -65,12 +66,7 @@ T1_RULES = {"fixed": FIXED, "double": DOUBLE, "lengthening": LENGTHENING, "energ
 
 def t1_rule_code(name: str) -> int:
     """The kernel code of the T1 rule ``name``; a clear error for an unknown name."""
-    try:
-        return T1_RULES[name]
-    except KeyError:
-        raise ParameterError(
-            f"unknown T1 rule {name!r}; valid ones are {', '.join(T1_RULES)}"
-        ) from None
+    return lookup("T1 rule", name, T1_RULES)
 
 
 @dataclass(frozen=True)

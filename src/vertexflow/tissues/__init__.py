@@ -13,6 +13,7 @@ from typing import Callable
 
 from ..defaults import N_CELLS
 from ..errors import ParameterError
+from ..validation import lookup
 from .arrays import from_arrays
 from .lattices import HEX_RADIUS, hexagonal, hexagonal_shape, merge_periodic_points, rhombile
 from .noise import perturb
@@ -61,12 +62,7 @@ INITS = {
 
 def builder(name: str) -> Builder:
     """The :class:`Builder` of the ``--init`` name ``name``."""
-    try:
-        return INITS[name]
-    except KeyError:
-        raise ParameterError(
-            f"init = {name!r}; valid values are {', '.join(INITS)}"
-        ) from None
+    return lookup("init", name, INITS)
 
 
 __all__ = ["Builder", "INITS", "builder", "from_arrays", "hexagonal", "hexagonal_shape",
