@@ -11,9 +11,6 @@ builds without noise and perturbs the prepared tissue with
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
-from scipy.spatial import cKDTree
 
 from ..defaults import N_CELLS, NOISE
 from ..errors import ParameterError
@@ -144,8 +141,13 @@ def merge_periodic_points(points: np.ndarray, box: Box, tol: float):
     """Identify points that are periodic images of one another (closer than ``tol``).
 
     Returns ``(index, positions)``: the merged vertex of every input point and one wrapped
-    position per merged vertex.  Uses a periodic k-d tree and connected components.
+    position per merged vertex.  Uses a periodic k-d tree and connected components (scipy
+    is imported here, so that ``import vertexflow`` stays fast).
     """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
     wrapped = wrapped_into(points, box)
     tree = cKDTree(np.mod(wrapped, [box.Lx, box.Ly]), boxsize=[box.Lx, box.Ly])
     pairs = tree.query_pairs(tol, output_type="ndarray")

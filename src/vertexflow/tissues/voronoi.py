@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import Voronoi
 
 from ..defaults import N_CELLS, NOISE
 from ..errors import MeshError, ParameterError
@@ -19,6 +18,8 @@ def voronoi(n_cells: int = N_CELLS, noise: float = NOISE, seed=None, aspect: flo
     tessellation is computed with :class:`scipy.spatial.Voronoi` on the 3x3 periodic images
     of the seeds; the regions of the central seeds become the cells.
     """
+    from scipy.spatial import Voronoi  # here, so that `import vertexflow` stays fast
+
     n_cells = require_integer("n_cells", n_cells, 3)
     noise = require_number("noise", noise, minimum=0)
     gen = np.random.default_rng(seed)
