@@ -34,3 +34,31 @@ def test_every_error_class_is_a_vertexflow_error():
     from vertexflow.errors import FrameIndexError
 
     assert issubclass(FrameIndexError, (vf.TrajectoryError, IndexError))
+
+
+#: The rooms from the bottom up: a module may import only from its own room or below.
+ROOMS = ("defaults", "errors", "validation", "_version", "_progress", "_kernels", "mesh",
+         "tissues", "physics", "analysis", "dynamics", "rheology", "io", "plot", "config",
+         "runner", "cli", "__init__", "__main__")
+
+
+def test_imports_only_point_down():
+    import re
+    from pathlib import Path
+
+    package = Path(vf.__file__).parent
+    rank = {room: i for i, room in enumerate(ROOMS)}
+    upward = []
+    for path in package.rglob("*.py"):
+        parts = path.relative_to(package).parts
+        room = parts[0].removesuffix(".py")
+        assert room in rank, f"{room} is not a room of the layout (add it to ROOMS)"
+        for m in re.finditer(r"^\s*from (\.+)([\w.]*) import ([\w, ()]+)", path.read_text(), re.M):
+            dots, module = len(m.group(1)), m.group(2)
+            if dots == 1 and len(parts) > 1:
+                target = room  # a module of the same room
+            else:
+                target = (module or m.group(3)).split(".")[0].split(",")[0].strip()
+            if rank.get(target, -1) > rank[room]:
+                upward.append(f"{path.relative_to(package)}: {m.group(0).strip()}")
+    assert not upward, "imports pointing up:\n" + "\n".join(upward)

@@ -25,7 +25,8 @@ class Parser(argparse.ArgumentParser):
 
 #: (option, RunConfig key, type, help) of every run parameter on the command line.
 RUN_OPTIONS = (
-    ("--init", "init", str, f"initial tissue: {', '.join(INITS)} (default hexagonal)"),
+    ("--init", "init", str, "initial tissue: " + "; ".join(
+        f"{name} ({kind.description})" for name, kind in INITS.items()) + " (default hexagonal)"),
     ("--cells", "cells", int, f"number of cells (default {defaults.N_CELLS}; 1 for --init single)"),
     ("--beta", "beta", float,
      f"active stress amplitude beta, sigma_act = -beta Q (default {defaults.BETA:g})"),

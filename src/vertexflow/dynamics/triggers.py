@@ -9,6 +9,8 @@ before the step is taken (see :meth:`vertexflow.dynamics.Simulation.run`).
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
+
 from ..validation import require_integer
 
 
@@ -32,7 +34,7 @@ class Periodic:
         return f"Periodic(period={self.period}, phase={self.phase})"
 
 
-class Updater:
+class Updater(ABC):
     """Something that acts on a simulation at the steps ``trigger`` fires.
 
     Subclasses set :attr:`trigger` (a :class:`Periodic`) and implement :meth:`update`;
@@ -45,8 +47,9 @@ class Updater:
     def attach(self, sim) -> None:
         """Prepare ``sim`` at the start of a run; the base class does nothing."""
 
+    @abstractmethod
     def update(self, sim) -> None:
-        raise NotImplementedError
+        """Act on ``sim`` (called before the step ``sim.step`` when the trigger fires)."""
 
 
 class Writer:

@@ -245,8 +245,8 @@ class TrajectoryWriter(Writer):
                 f.attrs["params"] = json.dumps(params)
             seed = int(f.attrs["seed"])
             tissue = _stored_tissue(frames, -1, bool(f.attrs["periodic"]))
-            _truncate(f["observables"], f["observables/step"][...] <= step)
-            _truncate(f["t1"], f["t1/step"][...] < step)
+            _truncate(path, f["observables"], f["observables/step"][...] <= step)
+            _truncate(path, f["t1"], f["t1/step"][...] < step)
             t1 = T1Records(*(f["t1"][name][...] for name in T1Records.FIELDS))
         except (KeyError, ValueError) as exc:
             f.close()
@@ -327,10 +327,12 @@ def _reopen_for_append(path) -> h5py.File:
     return _open(path, "r+")
 
 
-def _truncate(group, keep: np.ndarray) -> None:
+def _truncate(path, group, keep: np.ndarray) -> None:
+    """Drop the rows of every series of ``group`` after the ``keep`` ones."""
     n = int(np.count_nonzero(keep))
     if not np.all(keep[:n]):
-        raise ValueError(f"{group.name} is not in step order")  # resume() reports it as corrupt
+        raise TrajectoryError(f"{str(path)!r} is corrupt ({group.name} is not in step order); "
+                              "start a new run")
     for ds in group.values():
         if isinstance(ds, h5py.Dataset) and ds.shape[0] > n:
             ds.resize(n, axis=0)
