@@ -104,13 +104,11 @@ def main() -> None:
         print(f"{r['beta']:>6.3f} {r['G_xy']:>10.5f} {r['G_xy_err']:>9.5f} "
               f"{r['yield_stress']:>12.5f} {r['q']:>7.3f} {r['psi6']:>6.3f} {r['Z']:>6.3f}")
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     beta = np.array([r["beta"] for r in rows])
-    fig, ax = plt.subplots(figsize=(5, 3.5), dpi=120)
+    fig = Figure(figsize=(5, 3.5), dpi=120)
+    ax = fig.subplots()
     ax.errorbar(beta, [r["G_xy"] for r in rows], yerr=[r["G_xy_err"] for r in rows],
                 marker="o", ms=4, capsize=2,
                 label=rf"$G_{{xy}}$ (step strain 0.01, {args.runs} runs)")

@@ -222,3 +222,14 @@ def test_info_of_missing_file_exits_2(tmp_path, capsys):
 def test_no_command_exits_2(capsys):
     code, _, err = run_cli(capsys)
     assert code == 2 and "required" in err and "Traceback" not in err
+
+
+def test_record_every_alone_sets_a_matching_frame_interval(tmp_path, capsys):
+    path = tmp_path / "r.h5"
+    code, _, err = run_cli(capsys, "run", "--cells", "100", "--steps", "1000", "--seed", "1",
+                           "--record-every", "500", "--out", path, "--quiet")
+    assert code == 0, err
+    with open_trajectory(path) as traj:
+        assert traj.params["frame_every"] == 1000
+        assert traj.frame_steps.tolist() == [0, 1000]
+        assert traj.observables["step"].tolist() == [0, 500, 1000]

@@ -160,6 +160,9 @@ class Simulation:
         a progress bar.
         """
         require_integer("n_steps", n_steps, 0)
+        for name, given, kind in (("writers", writers, Writer), ("updaters", updaters, Updater)):
+            if isinstance(given, kind):
+                raise ParameterError(f"{name} takes a list; pass {name}=[{given!r}]")
         writers, updaters = tuple(writers), tuple(updaters)
         for writer in writers:
             if not isinstance(writer, Writer):

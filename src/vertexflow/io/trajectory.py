@@ -44,6 +44,7 @@ from ..dynamics import Writer
 from ..errors import FrameIndexError, ParameterError, TrajectoryError
 from ..mesh import Box, Tissue
 from ..physics import T1Records, VertexModel
+from ..validation import require_integer
 
 FORMAT = "vertexflow-trajectory"
 SCHEMA_VERSION = 1
@@ -182,6 +183,7 @@ class TrajectoryWriter(Writer):
 
         ``protocol`` describes a protocol beyond plain dynamics (e.g. a shear ramp), stored
         as JSON so that it can be resumed."""
+        frame_every = require_integer("frame_every", frame_every, 1)
         path = Path(path)
         refuse_existing(path, overwrite)
         if path.parent and not path.parent.exists():
