@@ -1,6 +1,6 @@
 """Vertex forces and stresses: energy gradient, active-force identities, Batchelor stress.
 
-Conventions of MODEL.md: F(passive) = -dE/dr, F(act)_i = beta sum_J Q_J . dA_J/dr_i (the
+Conventions of docs/model.md: F(passive) = -dE/dr, F(act)_i = beta sum_J Q_J . dA_J/dr_i (the
 Cauchy rule for sigma_act = -beta Q), stress positive in tension.
 """
 
@@ -195,7 +195,7 @@ def test_active_forces_cell_by_cell_identities(shape):
 @pytest.mark.parametrize("shape", SHAPES)
 def test_active_forces_elongate_an_elongated_cell(shape):
     """Sign check: for beta > 0 the active forces of a cell elongated along x increase its
-    Q_xx (positive feedback, MODEL.md)."""
+    Q_xx (positive feedback, docs/model.md)."""
     poly = ref.regular_hexagon(lam1=1.2, lam2=1 / 1.2)
     t = ref.free_polygon(poly)
     model = vf.VertexModel(beta=0.3, shape_tensor=shape)
@@ -233,7 +233,7 @@ def _max_growth_rate(model, R):
 
 
 def test_single_hexagon_destabilizes_at_beta_1():
-    """MODEL.md: R_h = 0.588782, beta_1 = K_P P_h (P_h - P0)/A_h = 0.198681; the free regular
+    """docs/model.md: R_h = 0.588782, beta_1 = K_P P_h (P_h - P0)/A_h = 0.198681; the free regular
     hexagon is linearly stable below beta_1 and unstable above (edge Q)."""
     K_P, P0 = 0.02, 1.0
     R_h = _equilibrium_hexagon_radius(K_P, P0)
@@ -262,7 +262,7 @@ def test_cell_stress_is_batchelor_stress_of_cell_forces(shape, kind):
     expected = np.array([ref.batchelor(poly, f) for _, poly, f in ref.cell_forces(t, model)])
     np.testing.assert_allclose(sigma, expected, atol=1e-11)
     np.testing.assert_allclose(vf.cell_stress(t, model), sigma, atol=0)
-    # the MODEL.md closed form, with the reference geometry
+    # the docs/model.md closed form, with the reference geometry
     a, p = ref.areas(t), ref.perimeters(t)
     line = model.K_P * p * (p - model.P0) / a
     closed = ((model.K_A * (a - model.A0) + 0.5 * line)[:, None, None] * np.eye(2)
