@@ -148,10 +148,10 @@ for _entry in (
     register(_entry)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Observables(Mapping):
     """The observables of one state, read as ``obs["q"]`` or ``obs.q`` (names of
-    :data:`OBSERVABLES`)."""
+    :data:`OBSERVABLES`).  Compares like the dict of its values."""
 
     values: dict = field(repr=True)
 
