@@ -5,13 +5,13 @@
 records).
 """
 
-from .coordination import coordination, vertex_clusters, vertex_coordination
+from .coordination import Clusters, coordination, vertex_clusters, vertex_coordination
 from .elongation import mean_elongation
-from .g6 import g6
+from .g6 import G6, g6
 from .hexatic import cell_hexatic, psi6
 from .observables import OBSERVABLES, Observable, Observables, State, measure, register, unregister
 from .t1_rate import T1RateCounter
 
-__all__ = ["cell_hexatic", "psi6", "g6", "coordination", "vertex_clusters",
+__all__ = ["cell_hexatic", "psi6", "g6", "G6", "coordination", "vertex_clusters", "Clusters",
            "vertex_coordination", "mean_elongation", "T1RateCounter", "OBSERVABLES",
            "Observable", "Observables", "State", "measure", "register", "unregister"]

@@ -7,6 +7,8 @@ number of edges leaving it; Z is the mean over clusters.  Dimensionless.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from .._kernels.analysis import cluster_coordination_kernel, vertex_cluster_kernel
@@ -16,8 +18,17 @@ from ..validation import require_number
 from ._common import geometry_of
 
 
+class Clusters(NamedTuple):
+    """Clusters of close vertices: ``labels`` the cluster of every vertex and
+    ``coordination`` the coordination of every cluster (``labels, coord = ...`` unpacks
+    it)."""
+
+    labels: np.ndarray
+    coordination: np.ndarray
+
+
 def vertex_clusters(tissue, threshold: float = Z_THRESHOLD,
-                    geom: Geometry | None = None) -> tuple[np.ndarray, np.ndarray]:
+                    geom: Geometry | None = None) -> Clusters:
     """Clusters of close vertices and their coordination numbers.
 
     Vertices closer than ``threshold`` (units of sqrt(A0)) to one another are grouped into
@@ -35,10 +46,11 @@ def vertex_clusters(tissue, threshold: float = Z_THRESHOLD,
 
     Returns
     -------
+    Clusters, with
     labels : (n_verts,) int64
         Cluster of every vertex, 0..n_clusters-1 (numbered by lowest vertex index).
-    cluster_coordination : (n_clusters,) int64
-        Coordination of every cluster.  ``cluster_coordination[labels]`` is the
+    coordination : (n_clusters,) int64
+        Coordination of every cluster.  ``coordination[labels]`` is the
         coordination Z_i of every vertex (e.g. to mark vertices with Z_i > 3).
     """
     threshold = require_number("threshold", threshold, minimum=0, strict=True)
@@ -50,7 +62,7 @@ def vertex_clusters(tissue, threshold: float = Z_THRESHOLD,
     coord = np.empty(n_clusters, dtype=np.int64)
     cluster_coordination_kernel(labels, n_clusters, tissue.he_src, tissue.he_tgt, tissue.he_twin,
                                 coord)
-    return labels, coord
+    return Clusters(labels, coord)
 
 
 def vertex_coordination(tissue, threshold: float = Z_THRESHOLD) -> np.ndarray:

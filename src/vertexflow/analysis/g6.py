@@ -4,6 +4,7 @@ correlation function"; docs/model.md, "Observables")."""
 from __future__ import annotations
 
 import numbers
+from typing import NamedTuple
 
 import numpy as np
 
@@ -15,7 +16,15 @@ from ._common import check_tissue
 from .hexatic import cell_hexatic
 
 
-def g6(tissue, bins=50, r_max=None) -> tuple[np.ndarray, np.ndarray]:
+class G6(NamedTuple):
+    """g6(r) on bins: ``r`` the bin centres (sqrt(A0)), ``g`` the values (``r, g = ...``
+    unpacks it)."""
+
+    r: np.ndarray
+    g: np.ndarray
+
+
+def g6(tissue, bins=50, r_max=None) -> G6:
     """Bond-orientational correlation function g6(r) (dimensionless).
 
     .. math::
@@ -41,6 +50,7 @@ def g6(tissue, bins=50, r_max=None) -> tuple[np.ndarray, np.ndarray]:
 
     Returns
     -------
+    G6, with
     r : (n_bins,) array
         Bin centres (sqrt(A0)).
     g : (n_bins,) array
@@ -87,4 +97,4 @@ def g6(tissue, bins=50, r_max=None) -> tuple[np.ndarray, np.ndarray]:
     norm = float(np.mean(np.abs(psi) ** 2))
     with np.errstate(invalid="ignore", divide="ignore"):
         values = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan) / norm
-    return 0.5 * (edges[1:] + edges[:-1]), values
+    return G6(0.5 * (edges[1:] + edges[:-1]), values)
