@@ -128,13 +128,13 @@ def _append(dataset, rows) -> None:
 @dataclass
 class Resumed:
     """What :meth:`TrajectoryWriter.resume` reopens: the writer, the tissue of the last
-    frame and its step, the stored run parameters and seed, and the T1 flips up to it."""
+    frame and its step, the stored run parameters (the seed among them) and the T1 flips
+    up to that frame."""
 
     writer: "TrajectoryWriter"
     tissue: Tissue
     step: int
     params: dict
-    seed: int
     t1: T1Records
 
 
@@ -223,7 +223,7 @@ class TrajectoryWriter(Writer):
         parameters; default: the stored value).
 
         Returns a :class:`Resumed`: the state of the last frame, its step, the stored run
-        parameters and seed, and the T1 log up to it.  Observables and flips recorded
+        parameters and the T1 log up to it.  Observables and flips recorded
         after that frame are dropped (the resumed run recomputes them identically).
         """
         f = _reopen_for_append(path)
@@ -245,7 +245,6 @@ class TrajectoryWriter(Writer):
                     )
                 params["steps"] = int(steps)
                 f.attrs["params"] = json.dumps(params)
-            seed = int(f.attrs["seed"])
             tissue = _stored_tissue(frames, -1, bool(f.attrs["periodic"]))
             _truncate(path, f["observables"], f["observables/step"][...] <= step)
             _truncate(path, f["t1"], f["t1/step"][...] < step)
@@ -257,7 +256,7 @@ class TrajectoryWriter(Writer):
             f.close()
             raise
         f.swmr_mode = True
-        return Resumed(cls(f, int(params["frame_every"])), tissue, step, params, seed, t1)
+        return Resumed(cls(f, int(params["frame_every"])), tissue, step, params, t1)
 
     # ------------------------------------------------------------------ writing
     def series(self, name: str) -> np.ndarray:
