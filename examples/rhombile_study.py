@@ -35,7 +35,8 @@ import numpy as np
 
 SERIES = ("q", "psi6", "Z", "k_T1")
 COLUMNS = ("rule", "beta", "cells", "steps", "seed", *[f"{k}_mean" for k in SERIES],
-           *[f"{k}_last" for k in SERIES], "flips", "flips_per_step", "seconds")
+           *[f"{k}_last" for k in SERIES], "psi6_merged_last", "flips", "flips_per_step",
+           "seconds")
 DEFAULT_BETAS = (0.20, 0.22, 0.24, 0.26, 0.28, 0.30, 0.32, 0.34, 0.36, 0.38, 0.40, 0.45, 0.50)
 
 
@@ -72,10 +73,13 @@ def run_point(rule: str, beta: float, cells: int, steps: int, seed: int, record_
     if snapshot:
         draw_snapshot(tissue, Path(out) / f"snapshot_{name}.png", f"{rule}, beta = {beta:g}")
     flips = int(series["n_T1"][-1])
+    # psi6 of the final tissue without the bonds across collapsed edges (shorter than the
+    # Z cluster distance): cells meeting only at a many-fold cluster are not neighbours
+    merged = vf.psi6(tissue, min_bond_length=config.z_threshold)
     return {"rule": rule, "beta": beta, "cells": tissue.n_cells, "steps": steps, "seed": seed,
             **{f"{k}_mean": float(series[k][tail].mean()) for k in SERIES},
             **{f"{k}_last": float(series[k][-1]) for k in SERIES},
-            "flips": flips, "flips_per_step": flips / steps,
+            "psi6_merged_last": merged, "flips": flips, "flips_per_step": flips / steps,
             "seconds": round(time.perf_counter() - start, 1)}
 
 
@@ -113,7 +117,8 @@ def plot(rows: list[dict], path: Path) -> None:
         ax.set_ylabel(labels[key])
         for b in (0.20, 0.24, 0.37):  # the paper's beta_1, beta_2, beta_3
             ax.axvline(b, color="0.8", lw=0.8, zorder=0)
-    axes[3].set_yscale("symlog", linthresh=1e-4)
+    axes[3].set_yscale("symlog", linthresh=1e-5)
+    axes[3].set_ylim(bottom=0)
     for ax in axes[2:]:
         ax.set_xlabel("activity beta")
     axes[0].legend(fontsize=8)

@@ -19,7 +19,7 @@ DT = 0.01        #: time step, gamma/(K_A A0)
 T1_THRESHOLD = 0.01      #: Delta_T1: edges shorter than this are T1 candidates
 T1_NEW_LENGTH_FACTOR = 1.5   #: a flipped edge's length, in units of Delta_T1
 #: The T1 rule of a run that names none (the choice is argued in docs/rhombile.md).
-DEFAULT_T1_RULE = "fixed"
+DEFAULT_T1_RULE = "lengthening"
 #: Largest accepted dt K_A A0/gamma.  Explicit Euler inverts cells of a random Voronoi
 #: tissue within a step for dt K_A A0/gamma >= 0.4 (measured at the default parameters,
 #: beta = 0.3; a hexagonal tissue survives longer but with wrong dynamics); 0.1 leaves a

@@ -58,3 +58,24 @@ def test_psi_matches_reference_in_sheared_box():
     np.testing.assert_allclose(ob.cell_hexatic(tissue), reference_psi(tissue), atol=1e-10)
     hexa = sheared(vf.hexagonal(100, noise=0), 0.2)
     np.testing.assert_allclose(ob.cell_hexatic(hexa), reference_psi(hexa), atol=1e-10)
+
+
+def test_bonds_across_collapsed_edges_can_be_dropped():
+    """``min_bond_length`` removes exactly the bond across a short edge: only the two
+    cells that share it change, and a perfect rhombile crystal keeps psi6 = 1."""
+    from vertexflow.physics import flippable_edges
+
+    tissue = vf.hexagonal(100, noise=0)
+    h = int(flippable_edges(tissue)[4])
+    a, b = tissue.he_src[h], tissue.he_tgt[h]
+    d = tissue.box.displacement(tissue.positions[a], tissue.positions[b])
+    mid = tissue.positions[a] + 0.5 * d
+    tissue.positions[a] = mid - 0.0025 * d / np.hypot(*d)
+    tissue.positions[b] = mid + 0.0025 * d / np.hypot(*d)
+    every = vf.analysis.cell_hexatic(tissue)
+    merged = vf.analysis.cell_hexatic(tissue, min_bond_length=0.01)
+    changed = np.flatnonzero(every != merged)
+    assert sorted(changed) == sorted([tissue.he_cell[h], tissue.he_cell[tissue.he_twin[h]]])
+    assert vf.psi6(vf.rhombile((4, 4)), min_bond_length=0.01) == pytest.approx(1.0)
+    with pytest.raises(vf.ParameterError, match="min_bond_length"):
+        vf.psi6(tissue, min_bond_length=-1.0)

@@ -93,25 +93,3 @@ def test_no_flip_leaves_a_cell_below_three_sides():
         assert not can_flip(tissue.he_cell, tissue.he_next, tissue.he_prev, tissue.he_twin, h)
     with pytest.raises(ValueError, match="cannot be flipped"):
         t1_flip(tissue, 0, 0.01)
-
-
-def test_local_refresh_after_flips_equals_full_recompute():
-    from vertexflow._kernels.geometry import refresh_around
-    from vertexflow.mesh.geometry import Geometry, fill_geometry
-
-    tissue = vf.voronoi(150, seed=8)
-    geom = Geometry.empty(tissue.n_half_edges, tissue.n_cells)
-    fill_geometry(tissue, geom, 1)  # vertex-inertia Q, so the second walk is covered too
-    flipped = flippable_edges(tissue)[[3, 40, 41, 90]]
-    for h in flipped:
-        t1_flip(tissue, h, 0.015)
-    bad = refresh_around(tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_next,
-                         tissue.he_prev, tissue.he_twin, tissue.he_cell, tissue.cell_he,
-                         tissue.box.vector, 1, True, flipped, geom.edge_vec, geom.edge_len,
-                         geom.edge_inv, geom.area, geom.perimeter, geom.q_edge, geom.q_active,
-                         geom.centre)
-    assert bad == -1
-    full = vf.compute_geometry(tissue, "vertex_inertia")
-    for name in ("edge_vec", "edge_len", "area", "perimeter", "q_edge", "q_active", "centre"):
-        np.testing.assert_allclose(getattr(geom, name), getattr(full, name), rtol=0, atol=1e-12,
-                                   err_msg=name)

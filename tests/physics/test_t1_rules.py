@@ -1,4 +1,4 @@
-"""The T1 rules (vertexflow.topology.T1_RULES): which short edges each flips, checked
+"""The T1 rules (vertexflow.physics.T1_RULES): which short edges each flips, checked
 against independent full-tissue computations; exact undo of rejected flips; long runs
 that keep every mesh invariant; the Z cluster distance independent of Delta_T1."""
 
@@ -80,11 +80,13 @@ def test_edges_at_or_above_the_threshold_and_many_fold_vertices_are_left_alone()
         assert _same(crystal, before)
 
 
+@pytest.mark.parametrize("shape_tensor", ["edge", "vertex_inertia"])
 @pytest.mark.parametrize("beta", [0.0, 0.3])
-def test_lengthening_rule_keeps_exactly_the_flips_whose_new_edge_grows(beta):
+def test_lengthening_rule_keeps_exactly_the_flips_whose_new_edge_grows(beta, shape_tensor):
     """Decision of the kernel vs the sign of dl/dt from the full force kernel on a flipped
-    copy; a rejected flip leaves the mesh bitwise unchanged."""
-    model = vf.VertexModel(beta=beta)
+    copy; a rejected flip leaves the mesh bitwise unchanged.  The edge tensor decides
+    without touching the mesh, the inertia tensors by a flip and its undo: both paths."""
+    model = vf.VertexModel(beta=beta, shape_tensor=shape_tensor)
     base = vf.voronoi(60, seed=3)
     kept = rejected = 0
     for h in flippable_edges(base)[::3]:
@@ -108,8 +110,9 @@ def test_lengthening_rule_keeps_exactly_the_flips_whose_new_edge_grows(beta):
     assert kept > 0 and rejected > 0
 
 
-def test_energy_rule_keeps_exactly_the_flips_that_lower_the_energy():
-    model = vf.VertexModel(beta=0.3, P0=3.0)
+@pytest.mark.parametrize("shape_tensor", ["edge", "area_inertia"])
+def test_energy_rule_keeps_exactly_the_flips_that_lower_the_energy(shape_tensor):
+    model = vf.VertexModel(beta=0.3, P0=3.0, shape_tensor=shape_tensor)
     base = vf.voronoi(60, seed=4)
     e0 = model.energy(base)
     kept = rejected = 0
@@ -182,3 +185,28 @@ def test_rhombile_crystal_is_exact():
     assert np.bincount(crystal.vertex_degrees()).tolist() == [0, 0, 0, 72, 0, 0, 36]
     assert vf.coordination(crystal) == pytest.approx(4.0)
     assert vf.psi6(crystal) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("shape_tensor", ["edge", "vertex_inertia"])
+@pytest.mark.parametrize("rule", sorted(T1_RULES))
+def test_sweep_leaves_the_geometry_of_the_final_mesh(rule, shape_tensor):
+    """The sweep updates the geometry locally after every flip and every undone trial;
+    the result equals a full recomputation on the final mesh (the vertex-inertia tensor
+    covers the second cell walk)."""
+    from vertexflow._kernels.t1 import t1_sweep
+
+    model = vf.VertexModel(beta=0.3, shape_tensor=shape_tensor)
+    tissue = vf.voronoi(80, seed=6)
+    geom = model.geometry(tissue)
+    log = (np.zeros(500, np.int64), np.zeros((500, 4), np.int64), np.zeros((500, 2)))
+    n, bad = t1_sweep(tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_cell,
+                      tissue.he_next, tissue.he_prev, tissue.he_twin, tissue.cell_he,
+                      tissue.edges[::4].copy(), tissue.box.vector, T1_RULES[rule], 0.15, 0.015,
+                      model.vector, model.shape_code, geom.edge_vec, geom.edge_len,
+                      geom.edge_inv, geom.area, geom.perimeter, geom.q_edge, geom.q_active,
+                      geom.centre, *log, 0)
+    assert n > 0
+    tissue.validate()
+    full = model.geometry(tissue)
+    for name in ("edge_vec", "edge_len", "edge_inv", "area", "perimeter", "q_edge", "q_active"):
+        np.testing.assert_array_equal(getattr(geom, name), getattr(full, name), err_msg=name)

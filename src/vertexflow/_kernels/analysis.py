@@ -9,7 +9,7 @@ from numba import njit
 from .box import min_image
 
 @njit(cache=True, error_model="numpy")
-def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, psi, n_bonds):
+def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, min_bond_length, psi, n_bonds):
     """Fill ``psi`` (C,) complex128 with Psi_j and ``n_bonds`` (C,) int64 with N_j.
 
     ``points, offsets, order`` are the unwrapped cell polygons of
@@ -21,17 +21,20 @@ def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, psi, n_bond
 
     mid(h) - r_j the offset of the edge midpoint from the cell's vertex mean within the
     unwrapped polygon (no minimum image of the centre difference itself is taken).
+    Edges shorter than ``min_bond_length`` are not bonds (0 keeps every edge).
     ``Psi_j = (1/N_j) sum exp(6 i theta_jk)``; a cell without any bond gets ``Psi_j = 0``.
     """
     n_cells = offsets.shape[0] - 1
     n_half = he_twin.shape[0]
     mid = np.zeros((n_half, 2))
+    length2 = np.zeros(n_half)
     for c in range(n_cells):
         for k in range(offsets[c], offsets[c + 1]):
             k2 = k + 1 if k + 1 < offsets[c + 1] else offsets[c]
             h = order[k]
             mid[h, 0] = 0.5 * (points[k, 0] + points[k2, 0]) - centre[c, 0]
             mid[h, 1] = 0.5 * (points[k, 1] + points[k2, 1]) - centre[c, 1]
+            length2[h] = (points[k2, 0] - points[k, 0]) ** 2 + (points[k2, 1] - points[k, 1]) ** 2
     re = np.zeros(n_cells)
     im = np.zeros(n_cells)
     n_bonds[:] = 0
@@ -39,7 +42,7 @@ def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, psi, n_bond
         t = he_twin[h]
         cj = he_cell[h]
         ck = he_cell[t]
-        if h > t or cj < 0 or ck < 0:
+        if h > t or cj < 0 or ck < 0 or length2[h] < min_bond_length * min_bond_length:
             continue
         # the bond j -> k and its reverse k -> j have the same exp(6 i theta)
         dx = mid[h, 0] - mid[t, 0]

@@ -16,7 +16,7 @@ from numba import njit, uint64
 
 from .box import min_image, wrap
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def update_edge(positions, he_src, he_tgt, he_twin, h, box, edge_vec, edge_len, edge_inv):
     """Store the vector, length and inverse length of half-edge ``h`` and its twin;
     return the length."""
@@ -170,7 +170,7 @@ def _centre(positions, he_src, he_next, cell_he, box, edge_vec, c):
     return wrap(positions[s0, 0] + mx / n, positions[s0, 1] + my / n, box)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _cell_extras(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
                  edge_vec, area, q_edge, q_active, centre, c):
     """The centre (if ``with_centre``) and the active shape tensor of cell ``c``."""
@@ -184,7 +184,7 @@ def _cell_extras(positions, he_src, he_next, cell_he, box, shape_code, with_cent
                                                     shape_code, area[c])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def update_cell(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
                 edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre, c):
     """Fill the outputs of :func:`cell_shape_kernel` for cell ``c`` alone; return whether
@@ -245,42 +245,6 @@ def geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges,
     bad = cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
                              edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre)
     return bad, n_short
-
-
-@njit(cache=True, error_model="numpy")
-def refresh_around(positions, he_src, he_tgt, he_next, he_prev, he_twin, he_cell, cell_he, box,
-                   shape_code, with_centre, half_edges, edge_vec, edge_len, edge_inv, area,
-                   perimeter, q_edge, q_active, centre):
-    """Recompute the geometry near the end vertices of ``half_edges`` only.
-
-    After T1 flips only the edges at the two vertices of each flipped edge and the cells
-    around them change; this updates exactly those (first the edges, then the cells).
-    Returns the first bad cell among them or -1.
-    """
-    for k in range(half_edges.shape[0]):
-        for start in (uint64(half_edges[k]), uint64(he_twin[half_edges[k]])):
-            g = start
-            while True:  # the half-edges leaving this vertex
-                update_edge(positions, he_src, he_tgt, he_twin, g, box, edge_vec, edge_len, edge_inv)
-                g = uint64(he_twin[he_prev[g]])
-                if g == start:
-                    break
-    bad = -1
-    for k in range(half_edges.shape[0]):
-        for start in (uint64(half_edges[k]), uint64(he_twin[half_edges[k]])):
-            g = start
-            while True:
-                c = he_cell[g]
-                if c >= 0 and not update_cell(positions, he_src, he_next, cell_he, box, shape_code,
-                                              with_centre, edge_vec, edge_len, edge_inv, area,
-                                              perimeter, q_edge, q_active, centre, uint64(c)):
-                    if bad < 0:
-                        bad = c
-                g = uint64(he_twin[he_prev[g]])
-                if g == start:
-                    break
-    return bad
-
 
 
 @njit(cache=True, error_model="numpy")

@@ -9,7 +9,7 @@ from numba import njit
 
 from .box import min_image, wrap
 from .forces import A0, BETA, K_A, K_P, P0
-from .geometry import refresh_around
+from .geometry import update_cell, update_edge
 
 #: Columns of the flip log kept by the kernels: half-edge, four cells, midpoint x, y.
 LOG_CELLS = 4
@@ -18,13 +18,13 @@ LOG_CELLS = 4
 FIXED, DOUBLE, LENGTHENING, ENERGY = range(4)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _rotate(he_twin, he_prev, h):
     """The next half-edge leaving the source of ``h``, turning clockwise."""
     return he_twin[he_prev[h]]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _is_three_fold(he_twin, he_prev, h):
     g1 = _rotate(he_twin, he_prev, h)
     if g1 == h:
@@ -35,7 +35,7 @@ def _is_three_fold(he_twin, he_prev, h):
     return _rotate(he_twin, he_prev, g2) == h
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _n_sides(he_next, h):
     n = 1
     g = he_next[h]
@@ -45,7 +45,7 @@ def _n_sides(he_next, h):
     return n
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _smallest_in_cycle(he_next, h):
     """The smallest half-edge index of the ``next``-cycle through ``h``."""
     best = h
@@ -57,14 +57,14 @@ def _smallest_in_cycle(he_next, h):
     return best
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def t1_cells(he_cell, he_next, he_prev, he_twin, h):
     """The cells (C1, C2, C3, C4) of a flip of ``h``: C1, C2 lose the edge, C3, C4 gain it."""
     t = he_twin[h]
     return (he_cell[h], he_cell[t], he_cell[he_twin[he_prev[h]]], he_cell[he_twin[he_next[h]]])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def can_flip(he_cell, he_next, he_prev, he_twin, h):
     """Whether the edge of half-edge ``h`` may be flipped (see the module docstring)."""
     c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
@@ -78,7 +78,43 @@ def can_flip(he_cell, he_next, he_prev, he_twin, h):
     return _n_sides(he_next, h) > 3 and _n_sides(he_next, t) > 3
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
+def _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2):
+    """Midpoint ``(mx, my)`` of the edge a -> b and the unit vector ``(px, py)`` along
+    which a flip places vertex a (b goes the other way): the edge turned by +90 degrees,
+    i.e. towards C1, checked against the side of C1 seen from the neighbours,
+    ``(x + z) - (y + w)`` relative to the midpoint (``p1, n1`` and ``p2, n2`` are the
+    half-edges before and after h in C1 and its twin in C2)."""
+    dx, dy = min_image(positions[b, 0] - positions[a, 0], positions[b, 1] - positions[a, 1], box)
+    mx = positions[a, 0] + 0.5 * dx
+    my = positions[a, 1] + 0.5 * dy
+    sx = 0.0
+    sy = 0.0
+    for k in range(4):
+        g = p1 if k == 0 else (n1 if k == 1 else (p2 if k == 2 else n2))
+        far = he_src[g] if k == 0 or k == 2 else he_tgt[g]
+        ox, oy = min_image(positions[far, 0] - mx, positions[far, 1] - my, box)
+        if k < 2:
+            sx += ox
+            sy += oy
+        else:
+            sx -= ox
+            sy -= oy
+    length = np.sqrt(dx * dx + dy * dy)
+    if length > 0.0:
+        px = -dy / length
+        py = dx / length
+        if px * sx + py * sy < 0.0:  # the edge has turned through zero length
+            px = -px
+            py = -py
+    else:
+        norm = np.sqrt(sx * sx + sy * sy)
+        px = sx / norm
+        py = sy / norm
+    return mx, my, px, py
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he,
               box, h, new_length):
     """Flip the edge of half-edge ``h`` (no eligibility check: see :func:`can_flip`).
@@ -103,33 +139,7 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     c3 = he_cell[v]
     c4 = he_cell[s]
     # geometry: rotate the edge about its midpoint, vertex a towards C1
-    dx, dy = min_image(positions[b, 0] - positions[a, 0], positions[b, 1] - positions[a, 1], box)
-    mx = positions[a, 0] + 0.5 * dx
-    my = positions[a, 1] + 0.5 * dy
-    # side of C1 from the neighbours: (x + z) - (y + w), relative to the midpoint
-    sx = 0.0
-    sy = 0.0
-    for k in range(4):
-        g = p1 if k == 0 else (n1 if k == 1 else (p2 if k == 2 else n2))
-        far = he_src[g] if k == 0 or k == 2 else he_tgt[g]
-        ox, oy = min_image(positions[far, 0] - mx, positions[far, 1] - my, box)
-        if k < 2:
-            sx += ox
-            sy += oy
-        else:
-            sx -= ox
-            sy -= oy
-    length = np.sqrt(dx * dx + dy * dy)
-    if length > 0.0:
-        px = -dy / length
-        py = dx / length
-        if px * sx + py * sy < 0.0:  # the edge has turned through zero length
-            px = -px
-            py = -py
-    else:
-        norm = np.sqrt(sx * sx + sy * sy)
-        px = sx / norm
-        py = sy / norm
+    mx, my, px, py = _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)
     half = 0.5 * new_length
     positions[a, 0], positions[a, 1] = wrap(mx + half * px, my + half * py, box)
     positions[b, 0], positions[b, 1] = wrap(mx - half * px, my - half * py, box)
@@ -168,7 +178,7 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
 N_LOCAL = 10
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _local_half_edges(he_next, he_prev, he_twin, h, out):
     """Fill ``out`` (N_LOCAL,) with every half-edge whose src, tgt, cell, next or prev a
     flip of ``h`` may change: h, its twin, their neighbours in C1 and C2 and the twins
@@ -186,7 +196,7 @@ def _local_half_edges(he_next, he_prev, he_twin, h, out):
     out[9] = he_twin[out[5]]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
           saved_he, saved_cell, saved_pos):
     """Copy the mesh entries a flip changes, so that :func:`_restore` undoes it exactly."""
@@ -205,7 +215,7 @@ def _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, 
         saved_pos[k, 1] = positions[v, 1]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
              saved_he, saved_cell, saved_pos):
     for k in range(N_LOCAL):
@@ -223,7 +233,65 @@ def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, loca
         positions[v, 1] = saved_pos[k, 1]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
+def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, shape_code, local,
+                  cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre):
+    """Recompute the geometry a flip (or its undo) changes: the five edges at its two
+    vertices (``local[0]`` and ``local[2:6]``, each with its twin) and the four cells.
+    Returns the first of the four cells that is inverted or degenerate, or -1."""
+    for k in (0, 2, 3, 4, 5):
+        update_edge(positions, he_src, he_tgt, he_twin, local[k], box, edge_vec, edge_len, edge_inv)
+    bad = -1
+    for k in range(4):
+        if not update_cell(positions, he_src, he_next, cell_he, box, shape_code, False, edge_vec,
+                           edge_len, edge_inv, area, perimeter, q_edge, q_active, centre,
+                           cells[k]) and bad < 0:
+            bad = cells[k]
+    return bad
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _save_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
+                   saved):
+    """Copy the geometry :func:`_refresh_flip` overwrites into ``saved`` (N_LOCAL + 4, 6)."""
+    for k in range(N_LOCAL):
+        g = local[k]
+        saved[k, 0] = edge_vec[g, 0]
+        saved[k, 1] = edge_vec[g, 1]
+        saved[k, 2] = edge_len[g]
+        saved[k, 3] = edge_inv[g]
+    for k in range(4):
+        c = cells[k]
+        r = N_LOCAL + k
+        saved[r, 0] = area[c]
+        saved[r, 1] = perimeter[c]
+        saved[r, 2] = q_edge[c, 0]
+        saved[r, 3] = q_edge[c, 1]
+        saved[r, 4] = q_active[c, 0]
+        saved[r, 5] = q_active[c, 1]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _restore_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
+                      q_active, saved):
+    for k in range(N_LOCAL):
+        g = local[k]
+        edge_vec[g, 0] = saved[k, 0]
+        edge_vec[g, 1] = saved[k, 1]
+        edge_len[g] = saved[k, 2]
+        edge_inv[g] = saved[k, 3]
+    for k in range(4):
+        c = cells[k]
+        r = N_LOCAL + k
+        area[c] = saved[r, 0]
+        perimeter[c] = saved[r, 1]
+        q_edge[c, 0] = saved[r, 2]
+        q_edge[c, 1] = saved[r, 3]
+        q_active[c, 0] = saved[r, 4]
+        q_active[c, 1] = saved[r, 5]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter, q_active,
                   params, g0):
     """Force on the source vertex of half-edge ``g0`` (the rule of
@@ -256,7 +324,7 @@ def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter
     return fx, fy
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _local_energy(area, perimeter, params, cells):
     e = 0.0
     for k in range(4):
@@ -264,6 +332,136 @@ def _local_energy(area, perimeter, params, cells):
         e += 0.5 * params[K_A] * (area[c] - params[A0]) ** 2
         e += 0.5 * params[K_P] * (perimeter[c] - params[P0]) ** 2
     return e
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _segment(x0, y0, x1, y1):
+    """Shoelace term ``r0 x r1``, length and edge-tensor terms ``(e_x^2, e_x e_y)/l`` of
+    the segment r0 -> r1."""
+    ex = x1 - x0
+    ey = y1 - y0
+    length = np.sqrt(ex * ex + ey * ey)
+    return x0 * y1 - x1 * y0, length, ex * ex / length, ex * ey / length
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _changed_cell(area, perimeter, q_edge, c, old, new):
+    """Area, perimeter and edge tensor (Q_xx, Q_xy) of cell ``c`` once the boundary path
+    whose segment sums are ``old`` (shoelace, length, S_xx, S_xy) is replaced by the path
+    with sums ``new`` between the same end points."""
+    a = area[c] + 0.5 * (new[0] - old[0])
+    p = perimeter[c] + new[1] - old[1]
+    sxx = (q_edge[c, 0] + 0.5) * perimeter[c] + new[2] - old[2]
+    sxy = q_edge[c, 1] * perimeter[c] + new[3] - old[3]
+    return a, p, sxx / p - 0.5, sxy / p
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _path_sums(xs, ys, n, out):
+    """Segment sums (shoelace, length, S_xx, S_xy) of the path through the first ``n``
+    points of ``xs, ys``."""
+    out[:] = 0.0
+    for i in range(n - 1):
+        c, l, sxx, sxy = _segment(xs[i], ys[i], xs[i + 1], ys[i + 1])
+        out[0] += c
+        out[1] += l
+        out[2] += sxx
+        out[3] += sxy
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _edge_pull(fx, fy, cell_new, left, right, params, ex, ey):
+    """Add to ``(fx, fy)`` the force of one edge (vector ``e``, cells ``left`` and
+    ``right`` by their rows of ``cell_new``: A, P, Q_xx, Q_xy) on its source vertex: the
+    rule of :func:`~vertexflow._kernels.forces.distribute_forces`."""
+    sxx = 0.0
+    sxy = 0.0
+    syy = 0.0
+    tt = 0.0
+    for side in range(2):
+        r = left if side == 0 else right
+        sign = 1.0 if side == 0 else -1.0
+        pressure = params[K_A] * (cell_new[r, 0] - params[A0])
+        sxx += sign * (pressure - params[BETA] * cell_new[r, 2])
+        sxy += sign * (-params[BETA] * cell_new[r, 3])
+        syy += sign * (pressure + params[BETA] * cell_new[r, 2])
+        tt += params[K_P] * (cell_new[r, 1] - params[P0])
+    inv = 1.0 / np.sqrt(ex * ex + ey * ey)
+    fx += -0.5 * (sxx * ey - sxy * ex) + tt * ex * inv
+    fy += -0.5 * (sxy * ey - syy * ex) + tt * ey * inv
+    return fx, fy
+
+
+@njit(cache=True, error_model="numpy")
+def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, rule, h, length,
+                    params, area, perimeter, q_edge, cells, scratch, cell_new):
+    """Whether ``rule`` (lengthening or energy) keeps the flip of ``h`` to ``length``,
+    for the edge shape tensor, computed without touching the mesh.
+
+    The flip changes four boundary paths (vertex a moves to ``a' = m + (length/2) p``,
+    b to ``b' = m - (length/2) p``; see the figure of the module docstring):
+    C1 ``x a b z -> x a' z``, C2 ``w b a y -> w b' y``, C3 ``y a x -> y b' a' x`` and
+    C4 ``z b w -> z a' b' w``.  The new areas, perimeters and edge tensors of the four
+    cells follow from the old ones and the segment sums of the old and new paths; the
+    forces on a' and b' from the three edges at each.  Gives the same answer as making the
+    flip and measuring (:func:`t1_sweep` does that for the inertia shape tensors).
+    """
+    t = he_twin[h]
+    a = he_src[h]
+    b = he_tgt[h]
+    p1 = he_prev[h]
+    n1 = he_next[h]
+    p2 = he_prev[t]
+    n2 = he_next[t]
+    mx, my, px, py = _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)
+    # points relative to the midpoint: 0 x, 1 z, 2 y, 3 w, 4 a, 5 b, 6 a', 7 b'
+    xs = scratch[0]
+    ys = scratch[1]
+    for k, v in enumerate((he_src[p1], he_tgt[n1], he_tgt[n2], he_src[p2], a, b)):
+        xs[k], ys[k] = min_image(positions[v, 0] - mx, positions[v, 1] - my, box)
+    half = 0.5 * length
+    xs[6] = half * px
+    ys[6] = half * py
+    xs[7] = -half * px
+    ys[7] = -half * py
+    old = scratch[2, :4]
+    new = scratch[3, :4]
+    px_ = scratch[4]
+    py_ = scratch[5]
+    # (old path, new path) of C1..C4 as point indices, -1 ends a path
+    paths = ((0, 4, 5, 1), (0, 6, 1, -1), (3, 5, 4, 2), (3, 7, 2, -1),
+             (2, 4, 0, -1), (2, 7, 6, 0), (1, 5, 3, -1), (1, 6, 7, 3))
+    e_old = 0.0
+    e_new = 0.0
+    for k in range(4):
+        for which in range(2):
+            path = paths[2 * k + which]
+            n = 0
+            for i in path:
+                if i >= 0:
+                    px_[n] = xs[i]
+                    py_[n] = ys[i]
+                    n += 1
+            _path_sums(px_, py_, n, old if which == 0 else new)
+        c = cells[k]
+        cell_new[k, 0], cell_new[k, 1], cell_new[k, 2], cell_new[k, 3] = _changed_cell(
+            area, perimeter, q_edge, c, old, new)
+        if not (cell_new[k, 0] > 0.0 and np.isfinite(cell_new[k, 0])):
+            return False
+        e_old += 0.5 * params[K_A] * (area[c] - params[A0]) ** 2 \
+            + 0.5 * params[K_P] * (perimeter[c] - params[P0]) ** 2
+        e_new += 0.5 * params[K_A] * (cell_new[k, 0] - params[A0]) ** 2 \
+            + 0.5 * params[K_P] * (cell_new[k, 1] - params[P0]) ** 2
+    if rule == ENERGY:
+        return e_new < e_old
+    # forces on a' (edges to x, z, b') and b' (edges to y, w, a'); rows: 0 C1 .. 3 C4
+    fax, fay = _edge_pull(0.0, 0.0, cell_new, 2, 0, params, xs[0] - xs[6], ys[0] - ys[6])
+    fax, fay = _edge_pull(fax, fay, cell_new, 0, 3, params, xs[1] - xs[6], ys[1] - ys[6])
+    fax, fay = _edge_pull(fax, fay, cell_new, 3, 2, params, xs[7] - xs[6], ys[7] - ys[6])
+    fbx, fby = _edge_pull(0.0, 0.0, cell_new, 1, 2, params, xs[2] - xs[7], ys[2] - ys[7])
+    fbx, fby = _edge_pull(fbx, fby, cell_new, 3, 1, params, xs[3] - xs[7], ys[3] - ys[7])
+    fbx, fby = _edge_pull(fbx, fby, cell_new, 2, 3, params, xs[6] - xs[7], ys[6] - ys[7])
+    return (fbx - fax) * (xs[7] - xs[6]) + (fby - fay) * (ys[7] - ys[6]) > 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -289,7 +487,9 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     saved_he = np.empty((N_LOCAL, 5), dtype=np.int64)
     saved_cell = np.empty(4, dtype=np.int64)
     saved_pos = np.empty((2, 2))
-    one = np.empty(1, dtype=np.int64)
+    saved_geo = np.empty((N_LOCAL + 4, 6))
+    scratch = np.empty((6, 8))
+    cell_new = np.empty((4, 4))
     thr2 = threshold * threshold
     bad = -1
     for k in range(edges.shape[0]):
@@ -315,18 +515,25 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         length = new_length
         if rule == DOUBLE:
             length = 2.0 * np.sqrt(length2)
+        if tested and shape_code == 0:  # the edge tensor: decide without touching the mesh
+            if not _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box,
+                                   rule, h, length, params, area, perimeter, q_edge, cells,
+                                   scratch, cell_new):
+                continue
+            tested = False  # decided: make the flip
+        _local_half_edges(he_next, he_prev, he_twin, h, local)
         e_before = 0.0
         if tested:
-            _local_half_edges(he_next, he_prev, he_twin, h, local)
             _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
                   saved_he, saved_cell, saved_pos)
+            _save_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
+                           q_active, saved_geo)
             e_before = _local_energy(area, perimeter, params, cells)
         mx, my = flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
                            cell_he, box, h, length)
-        one[0] = h
-        flip_bad = refresh_around(positions, he_src, he_tgt, he_next, he_prev, he_twin, he_cell,
-                                  cell_he, box, shape_code, False, one, edge_vec, edge_len,
-                                  edge_inv, area, perimeter, q_edge, q_active, centre)
+        flip_bad = _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box,
+                                 shape_code, local, cells, edge_vec, edge_len, edge_inv, area,
+                                 perimeter, q_edge, q_active, centre)
         if tested:
             keep = flip_bad < 0
             if keep and rule == LENGTHENING:
@@ -340,9 +547,8 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
             if not keep:
                 _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local,
                          cells, saved_he, saved_cell, saved_pos)
-                refresh_around(positions, he_src, he_tgt, he_next, he_prev, he_twin, he_cell,
-                               cell_he, box, shape_code, False, one, edge_vec, edge_len,
-                               edge_inv, area, perimeter, q_edge, q_active, centre)
+                _restore_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter,
+                                  q_edge, q_active, saved_geo)
                 continue
         elif flip_bad >= 0 and bad < 0:
             bad = flip_bad

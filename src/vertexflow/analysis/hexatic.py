@@ -16,10 +16,11 @@ import numpy as np
 
 from .._kernels.analysis import hexatic_kernel
 from ..mesh import Geometry, cell_polygons
+from ..validation import require_number
 from ._common import geometry_of
 
 
-def cell_hexatic(tissue, geom: Geometry | None = None) -> np.ndarray:
+def cell_hexatic(tissue, geom: Geometry | None = None, min_bond_length: float = 0.0) -> np.ndarray:
     """Local hexatic order of every cell, complex array (n_cells,).
 
     .. math::
@@ -43,7 +44,12 @@ def cell_hexatic(tissue, geom: Geometry | None = None) -> np.ndarray:
       unwrapped from its first vertex with the box's minimum image of each edge vector.
       It equals the minimum-image centre difference of docs/model.md whenever that is
       unambiguous (centres closer than half the box), and stays right in sheared boxes;
-    * a cell with no bond (a lone free cell) has ``Psi_j = 0``.
+    * a cell with no bond (a lone free cell) has ``Psi_j = 0``;
+    * ``min_bond_length`` > 0 drops the bonds across edges shorter than it (units
+      sqrt(A0)), so that cells meeting only at a many-fold cluster of close vertices (a
+      collapsed edge) are not neighbours, as they are not across a true many-fold vertex.
+      The default, 0, keeps every shared edge (docs/rhombile.md compares both on the
+      rhombile regime).
 
     ``geom`` (optional) is the tissue's current :class:`Geometry`, to skip recomputing it.
     Dimensionless; ``|Psi_j| <= 1``.  Example: ``vf.analysis.cell_hexatic(vf.hexagonal(100,
@@ -53,12 +59,13 @@ def cell_hexatic(tissue, geom: Geometry | None = None) -> np.ndarray:
     psi = np.empty(tissue.n_cells, dtype=np.complex128)
     n_bonds = np.empty(tissue.n_cells, dtype=np.int64)
     polys = cell_polygons(tissue, geom)
+    min_bond_length = require_number("min_bond_length", min_bond_length, minimum=0)
     hexatic_kernel(polys.points, polys.offsets, polys.order, geom.centre, tissue.he_cell,
-                   tissue.he_twin, psi, n_bonds)
+                   tissue.he_twin, min_bond_length, psi, n_bonds)
     return psi
 
 
-def psi6(tissue, geom: Geometry | None = None) -> float:
+def psi6(tissue, geom: Geometry | None = None, min_bond_length: float = 0.0) -> float:
     """Tissue hexatic order parameter (dimensionless, in [0, 1]).
 
     .. math::
@@ -67,6 +74,7 @@ def psi6(tissue, geom: Geometry | None = None) -> float:
 
     with :math:`\\Psi_j` from :func:`cell_hexatic` (main text, text after Fig. 1;
     supplement Sec. "Bond-orientational correlation function"; docs/model.md "Observables").
-    A perfect honeycomb, in any orientation, gives 1.
+    A perfect honeycomb, in any orientation, gives 1, and so does a perfect rhombile
+    crystal.  ``min_bond_length``: see :func:`cell_hexatic`.
     """
-    return float(abs(np.mean(cell_hexatic(tissue, geom))))
+    return float(abs(np.mean(cell_hexatic(tissue, geom, min_bond_length))))
