@@ -26,7 +26,7 @@ from pathlib import Path
 
 def run(lead: str, beta: float, cells: int, steps: int, seed: int, **options) -> dict:
     import vertexflow as vf
-    from vertexflow.builders import perturb
+    from vertexflow.tissues import perturb
     from vertexflow.runner import model_from_config, prepared_tissue
 
     config = vf.RunConfig(cells=cells, beta=beta, seed=seed, steps=steps,
@@ -36,7 +36,7 @@ def run(lead: str, beta: float, cells: int, steps: int, seed: int, **options) ->
         perturb(tissue, config.noise, seed)
         vf.prepare_stress_free(tissue, model_from_config(config))
     else:
-        tissue, _ = prepared_tissue(config, log=lambda *_: None)
+        tissue, _ = prepared_tissue(config)
     sim = vf.Simulation(tissue, model_from_config(config), t1_rule=config.t1_rule,
                         t1_threshold=config.t1_threshold, record_every=1000)
     obs = sim.run(steps)

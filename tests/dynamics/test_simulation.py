@@ -1,0 +1,166 @@
+"""Dynamics: the time step, the run loop and the physics numbers of docs/model.md (single
+free cell, 100-cell hexagonal tissue)."""
+
+import numpy as np
+import pytest
+
+import vertexflow as vf
+from vertexflow.dynamics import prepare_stress_free
+from vertexflow.dynamics import Simulation, Writer
+
+K_P, P0 = 0.02, 1.0
+
+
+def relax_single_cell(beta, steps_max=600_000, tol=1e-10):
+    """Run a free hexagonal cell until its rms vertex speed is below ``tol``."""
+    tissue = vf.single_cell(seed=3)
+    sim = Simulation(tissue, vf.VertexModel(K_P=K_P, P0=P0, beta=beta), record_every=50_000)
+    while sim.step < steps_max:
+        obs = sim.run(50_000)
+        if obs["rms_speed"] < tol:
+            return tissue, obs
+    raise AssertionError(f"beta = {beta}: no steady state after {steps_max} steps")
+
+
+# ---------------------------------------------------------------------- the time step
+def test_one_step_is_explicit_euler():
+    tissue = vf.voronoi(50, seed=4)
+    model = vf.VertexModel(beta=0.3)
+    before = tissue.positions.copy()
+    forces = model.forces(tissue)
+    Simulation(tissue, model, dt=0.01, gamma=2.0, t1_threshold=0.0).run(1)
+    moved = tissue.box.displacement(before, tissue.positions)
+    np.testing.assert_allclose(moved, 0.01 / 2.0 * forces, rtol=1e-12, atol=1e-15)
+
+
+def test_records_at_multiples_of_record_every():
+    class Collect(Writer):
+        def __init__(self):
+            self.steps = []
+
+        def has_step(self, step):
+            return step in self.steps
+
+        def record(self, obs, flips, tissue):
+            self.steps.append(obs["step"])
+
+    sink = Collect()
+    sim = Simulation(vf.hexagonal(100, seed=1), vf.VertexModel(beta=0.0), record_every=30)
+    sim.run(100, writers=[sink])
+    assert sink.steps == [0, 30, 60, 90]
+    sim.run(20, writers=[sink])  # 100 -> 120
+    assert sink.steps == [0, 30, 60, 90, 120]
+    assert sim.step == 120 and sim.time == pytest.approx(1.2)
+
+
+def test_same_seed_same_run():
+    runs = []
+    for _ in range(2):
+        tissue = vf.voronoi(60, seed=9)
+        Simulation(tissue, vf.VertexModel(beta=0.4), record_every=100).run(500)
+        runs.append(tissue.positions.copy())
+    np.testing.assert_array_equal(runs[0], runs[1])
+    assert not np.allclose(vf.voronoi(60, seed=10).positions[:5], vf.voronoi(60, seed=9).positions[:5])
+
+
+def test_run_logs_t1s_with_step_time_position_and_cells():
+    tissue = vf.voronoi(100, seed=2)
+    sim = Simulation(tissue, vf.VertexModel(beta=0.45), record_every=100)
+
+    class Log(Writer):
+        def __init__(self):
+            self.flips = []
+
+        def record(self, obs, flips, tissue):
+            self.record_t1(flips)
+
+        def record_t1(self, flips):
+            self.flips.append(flips)
+
+    log = Log()
+    obs = sim.run(3000, writers=[log])
+    steps = np.concatenate([f.step for f in log.flips])
+    cells = np.concatenate([f.cells for f in log.flips])
+    assert steps.size > 0 and obs["n_T1"] == steps.size
+    assert np.all(np.diff(steps) >= 0) and steps.max() < 3000
+    np.testing.assert_allclose(np.concatenate([f.time for f in log.flips]), steps * 0.01)
+    assert cells.shape[1] == 4 and np.all(cells >= 0)
+    assert all(len(set(row)) == 4 for row in cells.tolist())
+    tissue.validate()
+
+
+# ---------------------------------------------------------------------- docs/model.md numbers
+def test_single_cell_stays_hexagonal_below_beta1():
+    tissue, obs = relax_single_cell(0.19)
+    assert obs["q"] < 1e-4
+    # regular hexagon of docs/model.md: A_h = 0.900659, P_h = 3.532690
+    assert obs["mean_area"] == pytest.approx(0.900659, abs=2e-6)
+    assert obs["mean_perimeter"] == pytest.approx(3.532690, abs=2e-6)
+
+
+def test_single_cell_elongates_above_beta1_to_the_true_equilibrium():
+    beta = 0.21
+    tissue, obs = relax_single_cell(beta)
+    A, P = obs["mean_area"], obs["mean_perimeter"]
+    assert obs["q"] == pytest.approx(0.215, abs=1e-3)
+    assert A == pytest.approx(1.0 - beta / 2.0, abs=1e-8)  # A = A0 - beta/(2 K_A)
+    assert K_P * P * (P - P0) == pytest.approx(beta * A, rel=1e-7)
+
+
+@pytest.mark.parametrize("beta, q", [(0.25, 0.424)])
+def test_single_cell_elongation_far_above_onset(beta, q):
+    _, obs = relax_single_cell(beta)
+    assert obs["q"] == pytest.approx(q, abs=1e-3)
+
+
+def _tissue_q(beta, steps):
+    tissue = vf.hexagonal(100, seed=1)
+    model = vf.VertexModel(K_P=K_P, P0=P0, beta=beta)
+    prepare_stress_free(tissue, model)
+    return Simulation(tissue, model, record_every=steps).run(steps)
+
+
+def test_hexagonal_tissue_stays_isotropic_at_beta_015():
+    obs = _tissue_q(0.15, 60_000)
+    assert obs["q"] < 0.005 and obs["psi6"] > 0.99 and obs["Z"] == 3.0
+
+
+def test_hexagonal_tissue_elongates_at_beta_025():
+    obs = _tissue_q(0.25, 80_000)
+    assert obs["q"] > 0.2
+
+
+# ---------------------------------------------------------------------- triggers, updaters
+def test_periodic_trigger_fires_and_knows_its_next_step():
+    trigger = vf.Periodic(30, phase=10)
+    assert [s for s in range(100) if trigger(s)] == [10, 40, 70]
+    assert [trigger.next_step(s) for s in (0, 10, 11, 40, 41)] == [10, 10, 40, 40, 70]
+
+
+def test_activity_ramp_updater_sets_beta_before_the_steps_it_fires_at():
+    from vertexflow.dynamics import ActivityRamp
+
+    class Betas(Writer):
+        def __init__(self):
+            self.beta = {}
+
+        def record(self, obs, flips, tissue):
+            self.beta[obs["step"]] = obs["beta"]
+
+    ramp = ActivityRamp([0.1, 0.2, 0.3], relax_steps=20)
+    sim = Simulation(vf.hexagonal(100, seed=1), vf.VertexModel(beta=0.1), record_every=10)
+    betas = Betas()
+    sim.run(ramp.n_steps, writers=[betas], updaters=[ramp])
+    # a record at step s shows the beta the steps before s ran with
+    assert betas.beta == {0: 0.1, 10: 0.1, 20: 0.1, 30: 0.2, 40: 0.2, 50: 0.3, 60: 0.3}
+    resumed = Simulation(vf.hexagonal(100, seed=1), vf.VertexModel(beta=0.1), step=50)
+    resumed.run(0, updaters=[ramp])  # attaching brings a resumed run to its beta
+    assert resumed.model.beta == 0.3
+
+
+def test_run_refuses_what_is_not_a_writer_or_updater():
+    sim = Simulation(vf.hexagonal(100, seed=1), vf.VertexModel(beta=0.0))
+    with pytest.raises(vf.ParameterError, match="expected Writer objects"):
+        sim.run(10, writers=[object()])
+    with pytest.raises(vf.ParameterError, match="expected Updater objects"):
+        sim.run(10, updaters=[object()])
