@@ -1,24 +1,26 @@
 """The rhombile regime (Fig. 1b-d of the paper) under each T1 rule, and a rhombile-crystal control.
 
-For every T1 rule (``--rules``) and activity beta (``--betas``), a hexagonal tissue of
-``--cells`` cells at P0 = 1 (the paper's defaults otherwise) is prepared stress-free,
-perturbed by the 0.01 vertex noise and run for ``--steps`` steps, exactly as
-``vertexflow run --t1-rule RULE --beta B --seed S`` does.  Observables are recorded every
-``--record-every`` steps; the table gives their means over the last ``--average`` steps
-(the steady state) and the values of the last record.  The control (``--control``) builds
-a perfect rhombile crystal (3-fold and genuine 6-fold vertices, ``vertexflow.rhombile``),
-prepares it stress-free, perturbs it by the same noise and runs it at the same betas.
+For every T1 rule (``--rules``), activity beta (``--betas``) and seed (``--seeds``), a
+hexagonal tissue of ``--cells`` cells at P0 = 1 (the paper's defaults otherwise) is
+prepared stress-free, perturbed by the 0.01 vertex noise and run for ``--steps`` steps,
+exactly as ``vertexflow run --t1-rule RULE --beta B --seed S`` does.  Observables are
+recorded every ``--record-every`` steps; the table gives their means over the last
+``--average`` steps (the steady state) and the values of the last record.  The rule name
+``crystal`` is the control: a perfect rhombile crystal (3-fold and genuine 6-fold
+vertices, ``vertexflow.rhombile``), prepared stress-free, perturbed by the same noise and
+run at the same betas under the default T1 rule.
 
 Usage::
 
     python examples/rhombile_study.py --out study            # every rule, 13 betas, N = 1000
-    python examples/rhombile_study.py --rules lengthening --betas 0.25 0.3 0.4
+    python examples/rhombile_study.py --rules lengthening --betas 0.26 0.3 0.32 0.4 --seeds 1 2 3 4 5
 
-Writes into ``--out``: ``study.csv`` (one row per point, appended as points finish, so
-that a killed study resumes where it stopped), ``series_<rule>_<beta>.npz`` (time
-series and the final tissue of each point), ``study.png`` (q, psi6, Z and k_T1 against
-beta, one curve per rule, like Fig. 1c-d) and ``snapshot_<rule>_<beta>.png`` (the final
-tissue at ``--snapshot-beta`` with the vertices of many-fold clusters in red).  The
+Writes into ``--out``: ``study.csv`` (one row per run, appended as runs finish, so that a
+killed study resumes where it stopped), ``summary.csv`` (mean and standard error over
+the seeds of each point), ``series_<rule>_<beta>_seed<S>.npz`` (time series and the final
+tissue of each run), ``study.png`` (q, psi6, Z and k_T1 against beta, one curve per rule,
+like Fig. 1c-d) and ``snapshot_<rule>_<beta>_seed<S>.png`` (the final tissue at
+``--snapshot-beta`` for the first seed, the vertices of many-fold clusters in red).  The
 numbers are discussed in docs/rhombile.md.
 """
 
@@ -65,7 +67,7 @@ def run_point(rule: str, beta: float, cells: int, steps: int, seed: int, record_
         records.append(sim.run(record_every))
     series = {k: np.array([r[k] for r in records]) for k in (*SERIES, "time", "n_T1")}
     tail = series["time"] >= series["time"][-1] - average * config.dt
-    name = f"{rule}_{beta:.3f}"
+    name = f"{rule}_{beta:.3f}_seed{seed}"
     np.savez_compressed(Path(out) / f"series_{name}.npz", **series, positions=tissue.positions,
                         halfedges=np.stack([tissue.he_src, tissue.he_tgt, tissue.he_cell,
                                             tissue.he_next, tissue.he_twin], 1),
@@ -101,18 +103,35 @@ def load_table(path: Path) -> list[dict]:
     return rows
 
 
-def plot(rows: list[dict], path: Path) -> None:
+def summarise(rows: list[dict]) -> list[dict]:
+    """Per (rule, beta): the mean and standard error over seeds of every ``*_mean`` column
+    (``sem`` is 0 for a single seed)."""
+    out = []
+    for rule, beta in sorted({(r["rule"], r["beta"]) for r in rows}):
+        runs = [r for r in rows if r["rule"] == rule and r["beta"] == beta]
+        row = {"rule": rule, "beta": beta, "seeds": len(runs)}
+        for key in SERIES:
+            values = np.array([r[f"{key}_mean"] for r in runs])
+            row[key] = float(values.mean())
+            row[f"{key}_sem"] = float(values.std(ddof=1) / np.sqrt(len(values))) if len(values) > 1 else 0.0
+        out.append(row)
+    return out
+
+
+def plot(summary: list[dict], path: Path) -> None:
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(9, 6.5), layout="constrained")
     axes = fig.subplots(2, 2, sharex=True).ravel()
     labels = {"q": "elongation q", "psi6": "hexatic order psi6", "Z": "coordination Z",
               "k_T1": "T1 rate k_T1 (non-repeated)"}
-    for rule in sorted({r["rule"] for r in rows}):
-        sub = sorted((r for r in rows if r["rule"] == rule), key=lambda r: r["beta"])
-        beta = [r["beta"] for r in sub]
+    for rule in sorted({r["rule"] for r in summary}):
+        sub = [r for r in summary if r["rule"] == rule]
+        seeds = max(r["seeds"] for r in sub)
         for ax, key in zip(axes, SERIES):
-            ax.plot(beta, [r[f"{key}_mean"] for r in sub], "o-", ms=3, label=rule)
+            ax.errorbar([r["beta"] for r in sub], [r[key] for r in sub],
+                        yerr=[r[f"{key}_sem"] for r in sub], fmt="o-", ms=3, capsize=2,
+                        label=rule if seeds == 1 else f"{rule} ({seeds} seeds)")
     for ax, key in zip(axes, SERIES):
         ax.set_ylabel(labels[key])
         for b in (0.20, 0.24, 0.37):  # the paper's beta_1, beta_2, beta_3
@@ -147,7 +166,8 @@ def main() -> None:
     parser.add_argument("--record-every", type=int, default=1000)
     parser.add_argument("--average", type=int, default=20_000,
                         help="steps at the end over which the table averages (default 20000)")
-    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1],
+                        help="independent runs per point; the figure shows mean +- standard error")
     parser.add_argument("--snapshot-beta", type=float, default=0.30)
     parser.add_argument("--workers", type=int, default=os.cpu_count())
     parser.add_argument("--out", default="rhombile_study")
@@ -156,9 +176,9 @@ def main() -> None:
     out.mkdir(parents=True, exist_ok=True)
     table = out / "study.csv"
     rows = load_table(table)
-    done = {(r["rule"], round(r["beta"], 6)) for r in rows}
-    todo = [(rule, beta) for rule in args.rules for beta in args.betas
-            if (rule, round(beta, 6)) not in done]
+    done = {(r["rule"], round(r["beta"], 6), int(r["seed"])) for r in rows}
+    todo = [(rule, beta, seed) for seed in args.seeds for rule in args.rules for beta in args.betas
+            if (rule, round(beta, 6), seed) not in done]
     todo.sort(key=lambda p: -p[1])  # the slow, flowing points first
     new_file = not table.exists()
     with table.open("a", newline="") as fh, ProcessPoolExecutor(args.workers) as pool:
@@ -166,20 +186,25 @@ def main() -> None:
         if new_file:
             writer.writeheader()
             fh.flush()
-        futures = {pool.submit(run_point, rule, beta, args.cells, args.steps, args.seed,
+        futures = [pool.submit(run_point, rule, beta, args.cells, args.steps, seed,
                                args.record_every, args.average, str(out),
-                               abs(beta - args.snapshot_beta) < 1e-9): (rule, beta)
-                   for rule, beta in todo}
+                               abs(beta - args.snapshot_beta) < 1e-9 and seed == args.seeds[0])
+                   for rule, beta, seed in todo]
         for k, future in enumerate(as_completed(futures), 1):
             row = future.result()
             writer.writerow(row)
             fh.flush()
             rows.append(row)
-            print(f"[{k}/{len(todo)}] {row['rule']:12s} beta={row['beta']:.3f}  "
+            print(f"[{k}/{len(todo)}] {row['rule']:12s} beta={row['beta']:.3f} seed={row['seed']}  "
                   + "  ".join(f"{s}={row[f'{s}_mean']:.4g}" for s in SERIES)
                   + f"  flips/step={row['flips_per_step']:.3g}  ({row['seconds']} s)", flush=True)
-    plot(rows, out / "study.png")
-    print(f"table: {table}\nfigure: {out / 'study.png'}")
+    summary = summarise(rows)
+    with (out / "summary.csv").open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(summary[0]))
+        writer.writeheader()
+        writer.writerows(summary)
+    plot(summary, out / "study.png")
+    print(f"table: {table}\nsummary over seeds: {out / 'summary.csv'}\nfigure: {out / 'study.png'}")
 
 
 if __name__ == "__main__":
