@@ -197,10 +197,10 @@ def test_missing_file():
 def test_random_bytes(tmp_path, capsys):
     path = tmp_path / "random.h5"
     path.write_bytes(np.random.default_rng(0).bytes(5000))
-    with pytest.raises(TrajectoryError, match=r"cannot be opened as HDF5.*corrupt or not a vertexflow"):
+    with pytest.raises(TrajectoryError, match=r"is not an HDF5 file, so not a vertexflow"):
         open_trajectory(path)
     code, _, err = run_cli(capsys, "info", path)
-    assert code == 2 and "cannot be opened as HDF5" in err and "Traceback" not in err
+    assert code == 2 and "not an HDF5 file" in err and "Traceback" not in err
 
 
 def test_plain_hdf5_without_format(tmp_path, capsys):
@@ -236,23 +236,20 @@ def test_corrupt_metadata(tmp_path, trajectory_file, capsys):
     path.write_bytes(trajectory_file.read_bytes())
     with h5py.File(path, "r+") as f:
         f.attrs["params"] = "{not json"
-    with pytest.raises(TrajectoryError, match="corrupt metadata"):
+    with pytest.raises(TrajectoryError, match="damaged metadata"):
         open_trajectory(path)
     code, _, err = run_cli(capsys, "info", path)
-    assert code == 2 and "corrupt metadata" in err
+    assert code == 2 and "damaged metadata" in err
 
 
-def test_file_without_records(tmp_path, capsys):
+def test_a_writer_closed_before_its_first_frame_leaves_no_file(tmp_path, capsys):
+    """Defect 5 of issue 9: no stub that blocks a rerun."""
     t = _tissue()
     path = tmp_path / "empty.h5"
     TrajectoryWriter.create(path, t, vf.VertexModel(beta=0.0), {}, 1, 10).close()
-    with open_trajectory(path) as traj:
-        with pytest.raises(TrajectoryError, match="no recorded observables"):
-            traj.last_observables()
-        with pytest.raises(TrajectoryError, match="no frames"):
-            traj.frame(-1)
+    assert list(tmp_path.iterdir()) == []
     code, _, err = run_cli(capsys, "info", path)
-    assert code == 2 and "no recorded observables" in err
+    assert code == 2 and "no trajectory file" in err
 
 
 # A truncated file is read in a subprocess: a reader that hangs on it must fail this test,

@@ -75,12 +75,17 @@ class RunConfig:
             object.__setattr__(self, "cells", kind.default_cells)
         require_choice("shape_tensor", self.shape_tensor, tuple(SHAPE_TENSORS))
         require_choice("t1_rule", self.t1_rule, tuple(T1_RULES))
-        require_integer("cells", self.cells, 1)
-        require_integer("steps", self.steps, 0)
-        require_integer("record_every", self.record_every, 1)
+        require_integer("cells", self.cells, 1, defaults.MAX_CELLS,
+                        "a million cells need about 1 GB and a second a step")
+        require_integer("steps", self.steps, 0, defaults.MAX_STEPS,
+                        "10^9 steps of 1000 cells take about a day; continue a run with "
+                        "--resume and a larger --steps")
+        require_integer("record_every", self.record_every, 1, defaults.MAX_STEPS,
+                        "the most steps of a run")
         if self.frame_every is None:
             object.__setattr__(self, "frame_every", defaults.frame_every_for(self.record_every))
-        require_integer("frame_every", self.frame_every, 1)
+        require_integer("frame_every", self.frame_every, 1, defaults.MAX_STEPS,
+                        "the most steps of a run")
         if self.frame_every % self.record_every:
             raise ParameterError(
                 f"frame_every = {self.frame_every} must be a multiple of record_every = "
@@ -95,7 +100,8 @@ class RunConfig:
         if self.t1_new_length is not None:
             require_number("t1_new_length", self.t1_new_length, minimum=0, strict=True)
         if self.seed is not None:
-            require_integer("seed", self.seed, 0)
+            require_integer("seed", self.seed, 0, defaults.MAX_SEED,
+                            "seeds are stored as 64-bit integers")
         if not isinstance(self.prepare, bool):
             raise ParameterError(f"prepare = {self.prepare!r}; expected true or false")
         kind.check_cells(self.init, self.cells)

@@ -43,6 +43,17 @@ RECORD_EVERY = 100  #: observables are recorded every this many steps
 #: multiple of the record interval that is at least this many steps.
 FRAME_STEPS = 1000
 
+# ---------------------------------------------------------------- limits (refused beyond, with the reason)
+#: Most steps of one run: 10^9 steps of 1000 cells take about a day on one core
+#: (continue a longer run with --resume and a larger --steps).
+MAX_STEPS = 10**9
+#: Most cells of a tissue (a million cells need about 1 GB and a second a step).
+MAX_CELLS = 10**6
+#: Most points of a shear ramp or betas of an activity ramp (one record and frame each).
+MAX_PROTOCOL_POINTS = 10**5
+#: Seeds are stored as 64-bit integers.
+MAX_SEED = 2**63 - 1
+
 # ---------------------------------------------------------------- protocols
 SHEAR_STRAIN = 0.01       #: step strain of `shear step` (supplement Sec. I.C.2)
 SHEAR_RELAX = 100.0       #: relaxation after a strain step

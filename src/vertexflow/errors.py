@@ -31,3 +31,20 @@ class TrajectoryError(VertexflowError, OSError):
 
 class FrameIndexError(TrajectoryError, IndexError):
     """A frame index outside the frames a trajectory holds."""
+
+
+class Interrupted(VertexflowError):
+    """A run stopped by Ctrl-C while it wrote a trajectory.
+
+    ``path`` is the file that keeps every step up to ``step`` (None if nothing was written
+    yet), ``kind`` the protocol stored in it (None: a plain run), which says how to
+    continue it.
+    """
+
+    def __init__(self, path: str | None, step: int | None, kind: str | None):
+        where = (f"{path!r} keeps every step up to {step}" if path is not None
+                 else "nothing was written")
+        super().__init__(f"interrupted; {where}")
+        self.path = path
+        self.step = step
+        self.kind = kind

@@ -20,10 +20,11 @@ from .analysis import Observables, T1RateCounter
 from .config import RunConfig
 from .dynamics import ActivityRamp, PreparationReport, Simulation, activity_betas, prepare_stress_free
 from .errors import ParameterError
-from .io import TrajectoryWriter, open_trajectory, refuse_existing
+from .io import TrajectoryWriter, check_output, open_trajectory
 from .physics import VertexModel
 from .rheology import RampResult, StepShearResult, ramp_shear, step_shear
 from .tissues import builder, perturb
+from .validation import require_integer, require_number
 
 Log = Callable[[str], None] | None
 
@@ -89,40 +90,60 @@ def prepared_tissue(config: RunConfig, log: Log = None, progress: bool = False):
 
 
 def _create(out, tissue, sim: Simulation, config: RunConfig, preparation, overwrite: bool,
-            protocol: dict | None = None) -> TrajectoryWriter:
+            protocol: dict | None = None, inputs=()) -> TrajectoryWriter:
     return TrajectoryWriter.create(out, tissue, sim.model, config.to_dict(), config.seed,
                                    config.frame_every,
                                    preparation.to_dict() if preparation else None,
-                                   overwrite=overwrite, protocol=protocol)
+                                   overwrite=overwrite, protocol=protocol, inputs=inputs)
 
 
-def _resumed(path, steps: int | None = None, kind: str | None = None):
+def refuse_changes(path, stored: dict, given: dict | None, what: str = "run") -> None:
+    """Refuse to resume ``path`` with options ``given`` that differ from the ``stored`` ones
+    (a resumed run or protocol continues exactly what the file holds)."""
+    for key, value in (given or {}).items():
+        if stored.get(key) != value:
+            option = "--" + key.replace("_", "-")
+            raise ParameterError(
+                f"--resume continues the stored {what}, which has {key} = {stored.get(key)!r}; "
+                f"it cannot be changed to {value!r}: drop {option}, or start a new run "
+                "with another --out"
+            )
+
+
+def _resumed(path, steps: int | None = None, kind: str | None = None,
+             overrides: dict | None = None, protocol_overrides: dict | None = None):
     """Reopen ``path`` for appending: ``(writer, simulation, config, protocol)``, the
     simulation at the last frame with its T1 history.  ``kind`` is the protocol the file
-    must hold (None: a plain run)."""
+    must hold (None: a plain run); ``overrides`` (run parameters) and
+    ``protocol_overrides`` may only repeat the stored values."""
     with open_trajectory(path) as traj:  # check before anything in the file changes
         protocol = traj.protocol
+        stored = RunConfig.from_dict(traj.params).to_dict()
     if protocol.get("kind") != kind:
         raise ParameterError(
             f"{str(path)!r} holds {protocol.get('kind') or 'a plain run'}, not "
             f"{kind or 'a plain run'}: continue it with the command that made it"
         )
-    stored = TrajectoryWriter.resume(path, steps)
+    refuse_changes(path, stored, overrides)
+    refuse_changes(path, protocol, protocol_overrides, (kind or "run").replace("_", " "))
+    resumed = TrajectoryWriter.resume(path, steps)
     try:
-        config = RunConfig.from_dict(stored.params)
-        counter = T1RateCounter.from_log(stored.t1.time, stored.t1.cells, stored.tissue.n_cells,
-                                         window=config.t1_window, t_start=0.0)
-        sim = simulation_from_config(stored.tissue, config, step=stored.step, t1_counter=counter)
+        config = RunConfig.from_dict(resumed.params)
+        counter = T1RateCounter.from_log(resumed.t1.time, resumed.t1.cells,
+                                         resumed.tissue.n_cells, window=config.t1_window,
+                                         t_start=0.0)
+        sim = simulation_from_config(resumed.tissue, config, step=resumed.step,
+                                     t1_counter=counter)
     except BaseException:
-        stored.writer.close()
+        resumed.writer.close()
         raise
-    return stored.writer, sim, config, protocol
+    return resumed.writer, sim, config, protocol
 
 
 def start_run(config: RunConfig, out, progress: bool = False, overwrite: bool = False,
               log: Log = None) -> RunResult:
     """Build, prepare (periodic tissues, if ``config.prepare``) and run ``config`` to ``out``."""
-    refuse_existing(out, overwrite)  # before the (slow) preparation
+    check_output(out, overwrite)  # before the (slow) preparation
     config = with_seed(config)
     tissue, preparation = prepared_tissue(config, log)
     sim = simulation_from_config(tissue, config)
@@ -139,15 +160,9 @@ def resume_run(path, steps: int | None = None, progress: bool = False,
     physics.  Files of older versions, whose parameters have the keys of
     :data:`vertexflow.config.LEGACY_KEYS`, resume too.
     """
-    with open_trajectory(path) as traj:  # check before anything in the file changes
-        stored = RunConfig.from_dict(traj.params).to_dict()
-    for key, value in (overrides or {}).items():
-        if stored.get(key) != value:
-            raise ParameterError(
-                f"--resume continues the stored run, which has {key} = {stored.get(key)!r}; "
-                f"it cannot be changed to {value!r} (only --steps may differ)"
-            )
-    writer, sim, config, _ = _resumed(path, steps)
+    if steps is not None:
+        RunConfig(steps=steps)  # the limits of a run
+    writer, sim, config, _ = _resumed(path, steps, overrides=overrides)
     with writer:
         observables = sim.run(config.steps - sim.step, writers=[writer], progress=progress)
     return RunResult(str(path), config, observables, None)
@@ -158,14 +173,16 @@ def shear_source(source=None, config: RunConfig | None = None, progress: bool = 
                  log: Log = None):
     """The relaxed state a shear protocol starts from, as ``(tissue, config, preparation)``.
 
-    ``source``: a trajectory file, whose last frame and parameters are used; otherwise
-    ``config`` describes a new tissue, which is prepared stress-free and run for
-    ``config.steps`` steps first.  The tissue must be periodic.
+    ``source``: a trajectory file, whose last frame and parameters are used, with the
+    beta in force at that frame (an activity ramp changes it); otherwise ``config``
+    describes a new tissue, which is prepared stress-free and run for ``config.steps``
+    steps first.  The tissue must be periodic.
     """
     if source is not None:
         with open_trajectory(source) as traj:
             tissue = traj.frame(-1)
-            config = RunConfig.from_dict(traj.params)
+            beta = traj.beta_at(int(traj.frame_steps[-1]))
+            config = RunConfig.from_dict(traj.params).replace(beta=beta)
             preparation = (PreparationReport.from_dict(traj.preparation)
                            if traj.preparation else None)
     else:
@@ -183,19 +200,52 @@ def shear_source(source=None, config: RunConfig | None = None, progress: bool = 
     return tissue, config, preparation
 
 
+def _protocol_steps(name: str, duration: float, dt: float) -> int:
+    """``duration`` (time units, > 0) in whole steps of ``dt`` (at least one)."""
+    duration = require_number(name, duration, minimum=0, strict=True)
+    return require_integer(f"{name}/dt", max(1, int(round(min(duration / dt, 2.0**62)))), 1,
+                           defaults.MAX_STEPS, "the most steps of a run")
+
+
+def _ramp_points(strain_step: float, max_strain: float) -> int:
+    """Points of a shear ramp: max_strain/strain_step, checked."""
+    strain_step = require_number("strain_step", strain_step, minimum=0, strict=True)
+    max_strain = require_number("max_strain", max_strain, minimum=0, strict=True)
+    n = round(min(max_strain / strain_step, 2.0**62))
+    if n < 1:
+        raise ParameterError(f"max_strain = {max_strain:g} is below strain_step = "
+                             f"{strain_step:g}; raise --max-strain or lower --strain-step")
+    return require_integer("max_strain/strain_step", int(n), 1, defaults.MAX_PROTOCOL_POINTS,
+                           "one record and frame per point; use a larger --strain-step")
+
+
+def _ramp_steps(n_points: int, relax_steps: int) -> int:
+    return require_integer("the steps of the ramp, max_strain/strain_step * relax/dt",
+                           n_points * relax_steps, 1, defaults.MAX_STEPS,
+                           "the most steps of a run; use a larger --strain-step or a shorter "
+                           "--relax")
+
+
 def run_step_shear(source=None, config: RunConfig | None = None,
                    strain: float = defaults.SHEAR_STRAIN, relax: float = defaults.SHEAR_RELAX,
                    window: float = defaults.SHEAR_WINDOW, out=None, progress: bool = False,
                    overwrite: bool = False, log: Log = None) -> StepShearResult:
     """:func:`vertexflow.rheology.step_shear` from a file or new parameters; the stress
     time series goes to ``out`` (a trajectory) if given.  Time restarts at 0."""
+    require_number("strain", strain)
+    dt = (config or RunConfig()).dt
+    _protocol_steps("relax", relax, dt)
+    _protocol_steps("window", window, dt)
+    if out is not None:
+        check_output(out, overwrite, inputs=(source,), resumable=False)
     tissue, config, preparation = shear_source(source, config, progress, log)
     sim = simulation_from_config(tissue, config)
     protocol = {"kind": "shear_step", "strain": strain, "relax": relax, "window": window,
                 "source": None if source is None else str(source)}
     if out is None:
         return step_shear(sim, strain, relax, window, progress=progress)
-    with _create(out, tissue, sim, config, preparation, overwrite, protocol) as writer:
+    with _create(out, tissue, sim, config, preparation, overwrite, protocol,
+                 inputs=(source,)) as writer:
         return step_shear(sim, strain, relax, window, writers=[writer], progress=progress)
 
 
@@ -206,27 +256,36 @@ def run_shear_ramp(source=None, config: RunConfig | None = None,
                    progress: bool = False, overwrite: bool = False, log: Log = None) -> RampResult:
     """:func:`vertexflow.rheology.ramp_shear` from a file or new parameters, written to the
     trajectory ``out`` with one record and one frame per strain step (so that
-    :func:`resume_shear_ramp` can continue it).  Time restarts at 0."""
+    :func:`resume_shear_ramp` can continue it).  Time restarts at 0.  Every parameter
+    and ``out`` are checked before any work."""
+    n_points = _ramp_points(strain_step, max_strain)
+    if source is None:  # (from a file, dt is known once the file is read, below)
+        _ramp_steps(n_points, _protocol_steps("relax", relax, (config or RunConfig()).dt))
+    if out is not None:
+        check_output(out, overwrite, inputs=(source,))
     tissue, config, preparation = shear_source(source, config, progress, log)
-    relax_steps = max(1, int(round(relax / config.dt)))
+    relax_steps = _protocol_steps("relax", relax, config.dt)
     config = config.replace(record_every=relax_steps, frame_every=relax_steps,
-                            steps=relax_steps * int(round(max_strain / strain_step)))
+                            steps=_ramp_steps(n_points, relax_steps))
     sim = simulation_from_config(tissue, config)
     protocol = {"kind": "shear_ramp", "strain_step": strain_step, "relax": relax,
                 "max_strain": max_strain, "source": None if source is None else str(source)}
     if out is None:
         return ramp_shear(sim, strain_step, relax, max_strain, progress=progress)
-    with _create(out, tissue, sim, config, preparation, overwrite, protocol) as writer:
+    with _create(out, tissue, sim, config, preparation, overwrite, protocol,
+                 inputs=(source,)) as writer:
         return ramp_shear(sim, strain_step, relax, max_strain, writers=[writer],
                           progress=progress)
 
 
-def resume_shear_ramp(path, progress: bool = False) -> RampResult:
-    """Continue the interrupted shear ramp stored in ``path`` to its maximal strain."""
-    writer, sim, config, protocol = _resumed(path, kind="shear_ramp")
+def resume_shear_ramp(path, progress: bool = False, protocol: dict | None = None) -> RampResult:
+    """Continue the interrupted shear ramp stored in ``path`` to its maximal strain;
+    ``protocol`` (``strain_step``, ``relax``, ``max_strain``) may only repeat the stored
+    values."""
+    writer, sim, config, stored = _resumed(path, kind="shear_ramp", protocol_overrides=protocol)
     with writer:
         curve = (writer.series("strain"), writer.series("stress")[:, 0, 1], writer.series("n_T1"))
-        return ramp_shear(sim, protocol["strain_step"], protocol["relax"], protocol["max_strain"],
+        return ramp_shear(sim, stored["strain_step"], stored["relax"], stored["max_strain"],
                           writers=[writer], progress=progress, curve=curve)
 
 
@@ -239,9 +298,10 @@ def run_activity_ramp(config: RunConfig, out, beta_start: float = defaults.RAMP_
     """The activity ramp of Movie S1: beta raised by ``dbeta`` from ``beta_start`` to
     ``beta_end``, relaxing ``t_relax`` after each step, all in one trajectory (the
     recorded ``beta`` series says which beta every record has).  ``config.beta`` and
-    ``config.steps`` are replaced by the ramp's first beta and its length."""
+    ``config.steps`` are replaced by the ramp's first beta and its length.  Every
+    parameter and ``out`` are checked before any work."""
     betas = activity_betas(beta_start, beta_end, dbeta)
-    relax_steps = max(1, int(round(t_relax / config.dt)))
+    relax_steps = _protocol_steps("t_relax", t_relax, config.dt)
     if relax_steps % config.record_every:
         raise ParameterError(
             f"t_relax = {t_relax} is {relax_steps} steps, not a multiple of record_every = "
@@ -251,7 +311,7 @@ def run_activity_ramp(config: RunConfig, out, beta_start: float = defaults.RAMP_
     config = config.replace(beta=float(betas[0]), steps=ramp.n_steps)
     protocol = {"kind": "activity_ramp", "beta_start": beta_start, "beta_end": beta_end,
                 "dbeta": dbeta, "t_relax": t_relax, "relax_steps": relax_steps}
-    refuse_existing(out, overwrite)
+    check_output(out, overwrite)
     config = with_seed(config)
     tissue, preparation = prepared_tissue(config, log)
     sim = simulation_from_config(tissue, config)
@@ -260,11 +320,15 @@ def run_activity_ramp(config: RunConfig, out, beta_start: float = defaults.RAMP_
     return RunResult(str(out), config, obs, preparation)
 
 
-def resume_activity_ramp(path, progress: bool = False) -> RunResult:
-    """Continue an interrupted activity ramp stored in ``path``."""
-    writer, sim, config, protocol = _resumed(path, kind="activity_ramp")
-    ramp = ActivityRamp(activity_betas(protocol["beta_start"], protocol["beta_end"],
-                                       protocol["dbeta"]), protocol["relax_steps"])
+def resume_activity_ramp(path, progress: bool = False, protocol: dict | None = None,
+                         overrides: dict | None = None) -> RunResult:
+    """Continue an interrupted activity ramp stored in ``path``; ``protocol``
+    (``beta_start``, ``beta_end``, ``dbeta``, ``t_relax``) and ``overrides`` (run
+    parameters) may only repeat the stored values."""
+    writer, sim, config, stored = _resumed(path, kind="activity_ramp", overrides=overrides,
+                                           protocol_overrides=protocol)
+    ramp = ActivityRamp(activity_betas(stored["beta_start"], stored["beta_end"],
+                                       stored["dbeta"]), stored["relax_steps"])
     with writer:
         obs = sim.run(max(0, ramp.n_steps - sim.step), writers=[writer], updaters=[ramp],
                       progress=progress)

@@ -23,10 +23,15 @@ def require_number(name: str, value, minimum: float | None = None, strict: bool 
     return float(value)
 
 
-def require_integer(name: str, value, minimum: int) -> int:
-    """An integer ``>= minimum`` (bools refused)."""
+def require_integer(name: str, value, minimum: int, maximum: int | None = None,
+                    why: str = "") -> int:
+    """An integer ``>= minimum`` and, if given, ``<= maximum`` (bools refused); ``why``
+    explains the maximum in the message."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
         raise ParameterError(f"{name} = {value!r}; expected an integer >= {minimum}")
+    if maximum is not None and value > maximum:
+        raise ParameterError(f"{name} = {value!r} is too large; expected at most {maximum:.3g}"
+                             + (f" ({why})" if why else ""))
     return int(value)
 
 

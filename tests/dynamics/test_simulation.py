@@ -47,9 +47,9 @@ def test_records_at_multiples_of_record_every():
     sink = Collect()
     sim = Simulation(vf.hexagonal(100, seed=1), vf.VertexModel(beta=0.0), record_every=30)
     sim.run(100, writers=[sink])
-    assert sink.steps == [0, 30, 60, 90]
+    assert sink.steps == [0, 30, 60, 90, 100]  # and the final state (issue 9, defect 6)
     sim.run(20, writers=[sink])  # 100 -> 120
-    assert sink.steps == [0, 30, 60, 90, 120]
+    assert sink.steps == [0, 30, 60, 90, 100, 120]
     assert sim.step == 120 and sim.time == pytest.approx(1.2)
 
 

@@ -83,13 +83,15 @@ def test_schema_groups_datasets_and_attributes(t1_run):
 @pytest.mark.parametrize("steps, record_every, frame_every",
                          [(1000, 100, 500), (1030, 100, 200), (600, 50, 50)])
 def test_records_and_frames_cadence(tmp_path, steps, record_every, frame_every):
+    """Records every record_every steps, frames every frame_every steps, and the final
+    state of the run always both a record and a frame (defect 6 of issue 9)."""
     config = RunConfig(cells=100, steps=steps, seed=4, record_every=record_every,
                        frame_every=frame_every)
     quiet_run(config, tmp_path / "run.h5")
     with open_trajectory(tmp_path / "run.h5") as traj:
         obs = traj.observables
-        np.testing.assert_array_equal(obs["step"], np.arange(0, steps + 1, record_every))
-        np.testing.assert_array_equal(traj.frame_steps, np.arange(0, steps + 1, frame_every))
+        np.testing.assert_array_equal(obs["step"], np.union1d(np.arange(0, steps + 1, record_every), [steps]))
+        np.testing.assert_array_equal(traj.frame_steps, np.union1d(np.arange(0, steps + 1, frame_every), [steps]))
         np.testing.assert_allclose(traj.frame_times, traj.frame_steps * config.dt, rtol=1e-12)
         np.testing.assert_allclose(obs["time"], obs["step"] * config.dt, rtol=1e-12)
         assert traj.n_frames == len(traj.frame_steps)

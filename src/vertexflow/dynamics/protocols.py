@@ -19,13 +19,19 @@ from .triggers import Periodic, Updater
 def activity_betas(beta_start: float = defaults.RAMP_BETA_START,
                    beta_end: float = defaults.RAMP_BETA_END,
                    dbeta: float = defaults.RAMP_DBETA) -> np.ndarray:
-    """beta_start, beta_start + dbeta, ... up to beta_end (included within rounding)."""
+    """beta_start, beta_start + dbeta, ... up to beta_end (included within rounding);
+    at most :data:`~vertexflow.defaults.MAX_PROTOCOL_POINTS` values."""
+    for name, value in (("beta_start", beta_start), ("beta_end", beta_end), ("dbeta", dbeta)):
+        require_number(name, value)
     if not dbeta > 0 or beta_end < beta_start:
         raise ParameterError(
             f"beta from {beta_start} to {beta_end} in steps of {dbeta}: expected dbeta > 0 "
             "and beta_end >= beta_start"
         )
-    n = int(np.floor((beta_end - beta_start) / dbeta + 1e-9)) + 1
+    n = np.floor((beta_end - beta_start) / dbeta + 1e-9) + 1
+    require_integer("the number of betas (beta_end - beta_start)/dbeta + 1", int(min(n, 2**62)),
+                    1, defaults.MAX_PROTOCOL_POINTS, "one record and frame each; use a larger --dbeta")
+    n = int(n)
     return beta_start + dbeta * np.arange(n)
 
 

@@ -24,6 +24,11 @@ from .triggers import Updater, Writer
 
 #: Flip-log capacity of one :func:`~vertexflow._kernels.integrate.advance` call.
 LOG_CAPACITY = 4096
+#: The kernel returns to Python at least at every multiple of this many steps (besides
+#: the record steps), so that Ctrl-C is handled within a fraction of a second.  The
+#: chunk ends are multiples of it, so a resumed run cuts its steps where the
+#: uninterrupted run does (and the default record interval, 100, is one of them).
+CHUNK_STEPS = 100
 
 
 class Simulation:
@@ -89,6 +94,14 @@ class Simulation:
                 f"t1_new_length = {self.t1_new_length!r} must exceed t1_threshold = "
                 f"{self.t1_threshold!r}, or a flipped edge would flip back at once"
             )
+        if tissue.box.periodic and self.t1_new_length >= 0.5 * min(tissue.box.Lx, tissue.box.Ly):
+            raise ParameterError(
+                f"t1_new_length = {self.t1_new_length:g} (by default 1.5 t1_threshold) is not "
+                f"below half the box ({tissue.box.Lx:.4g} x {tissue.box.Ly:.4g}): a flipped "
+                "edge would reach its own image; use a smaller --t1-new-length or "
+                f"--t1-threshold (defaults {defaults.T1_NEW_LENGTH_FACTOR * defaults.T1_THRESHOLD:g} "
+                f"and {defaults.T1_THRESHOLD:g})"
+            )
         self.record_every = require_integer("record_every", record_every, 1)
         self.t1_window = require_number("t1_window", t1_window, minimum=0, strict=True)
         self.z_threshold = require_number("z_threshold", z_threshold, minimum=0, strict=True)
@@ -137,7 +150,7 @@ class Simulation:
     # ------------------------------------------------------------------ loop
     def run(self, n_steps: int, writers=(), updaters=(), progress: bool = False,
             strain_rate: float = 0.0) -> Observables:
-        """Advance ``n_steps`` steps; return the last recorded :class:`Observables`.
+        """Advance ``n_steps`` steps; return the :class:`Observables` of the final state.
 
         Loop order.  Before the first step, the current state is recorded if its step is
         a multiple of ``record_every`` and some writer has not stored it
@@ -150,7 +163,8 @@ class Simulation:
         the observables are measured (:meth:`measure`) and passed with the T1 flips
         since the previous record to every writer's ``record``.  On a blow-up the
         pending flips go to every writer's ``record_t1`` before :class:`SimulationError`
-        is raised; so do those of a run that ends between records.
+        is raised.  A run that ends between record steps records its final state too
+        (step ``n_steps`` after the start), so that it is never lost.
 
         ``writers`` is a sequence of :class:`~vertexflow.dynamics.triggers.Writer`
         (each is attached first, which refuses an incompatible one), ``updaters`` a
@@ -193,6 +207,7 @@ class Simulation:
                     if updater.trigger(self.step):
                         updater.update(self)
                 stop = min(target, (self.step // self.record_every + 1) * self.record_every,
+                           (self.step // CHUNK_STEPS + 1) * CHUNK_STEPS,
                            *(u.trigger.next_step(self.step + 1) for u in updaters))
                 g = self._geom
                 done, status, cell, n_logged = integrate.advance(
@@ -218,13 +233,12 @@ class Simulation:
                 if self.step % self.record_every == 0:
                     last = self._record(writers, T1Records.join(pending))
                     pending = []
-            flips = T1Records.join(pending)
-            if len(flips):  # a run ending between records
-                for writer in writers:
-                    writer.record_t1(flips)
+            if last is None or last["step"] != self.step:  # a run ending between records
+                last = self._record([w for w in writers if not w.has_step(self.step)],
+                                    T1Records.join(pending))
         finally:
             bar.close()
-        return last if last is not None else self.measure()
+        return last
 
     def _drain(self, n: int) -> T1Records:
         if n == 0:
@@ -244,10 +258,13 @@ class Simulation:
         area = self._geom.area[cell]
         kind = "a non-finite (NaN) area" if not np.isfinite(area) else f"area {area:.4g} <= 0 (inverted)"
         centre = self.tissue.positions[self.tissue.cell_vertices(cell)].mean(axis=0)
+        m = self.model
         return SimulationError(
             f"the run blew up at step {step} (time {step * self.dt:g}): cell {cell} near "
-            f"({centre[0]:.3g}, {centre[1]:.3g}) has {kind}. Reduce dt (now {self.dt:g}) or check "
-            "the parameters; everything recorded before this step is kept.",
+            f"({centre[0]:.3g}, {centre[1]:.3g}) has {kind}. The parameters (--beta {m.beta:g}, "
+            f"--kp {m.K_P:g}, --p0 {m.P0:g}, --ka {m.K_A:g}) may have no stable state, or the "
+            f"time step (--dt {self.dt:g}) is too large for them: check them, or try a smaller "
+            "--dt. Everything recorded before is kept, the last good state as the last frame.",
             step=step, cell=int(cell))
 
     # ------------------------------------------------------------------ observables

@@ -3,6 +3,7 @@
 :mod:`.trajectory` is imported with the package; :mod:`.export` (meshio) only when used.
 """
 
-from .trajectory import Trajectory, TrajectoryWriter, open_trajectory, refuse_existing
+from .files import check_output
+from .trajectory import Trajectory, TrajectoryWriter, open_trajectory
 
-__all__ = ["Trajectory", "TrajectoryWriter", "open_trajectory", "refuse_existing"]
+__all__ = ["Trajectory", "TrajectoryWriter", "check_output", "open_trajectory"]

@@ -19,12 +19,16 @@ their first axis; lengths in sqrt(A0), time in gamma/(K_A A0), stress in K_A A0)
     /t1/cells              (T, 4)      int32 C1, C2 (lose the edge), C3, C4 (gain it)
     /t1/xy                 (T, 2)      edge midpoint after the flip
 
-Observables (and the T1 flips since the previous record) are written every
-``record_every`` steps, frames every ``frame_every`` steps, and the file is flushed
-after each record.  The file is written in HDF5's single-writer/multiple-reader mode,
-so a killed run leaves a readable file.  :meth:`TrajectoryWriter.resume` continues from
-the last frame, dropping the observables and flips recorded after it: the dynamics is
-deterministic, so the resumed run recomputes them exactly.
+Observables (and the T1 flips since the previous record) are recorded every
+``record_every`` steps, frames every ``frame_every`` steps, and the last record of a run
+is also stored as a frame (the final state, or the last good state of a run that blew
+up).  Records are buffered and written every :data:`FLUSH_SECONDS`.  Every dataset
+carries a fletcher32 checksum, so damaged bytes are reported by dataset name instead of
+being read.  The file is written in HDF5's single-writer/multiple-reader mode, so a
+killed run leaves a readable file, and :mod:`vertexflow.io.files` keeps other writers
+out, checks the output first and leaves no stub.  :meth:`TrajectoryWriter.resume`
+continues from the last frame, in place, dropping the observables and flips recorded
+after it: the dynamics is deterministic, so the resumed run recomputes them exactly.
 """
 
 from __future__ import annotations
@@ -32,8 +36,8 @@ from __future__ import annotations
 import datetime
 import json
 import os
+import time
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 import h5py
 import numpy as np
@@ -41,13 +45,21 @@ import numpy as np
 from .._version import __version__
 from ..analysis import OBSERVABLES, Observables
 from ..dynamics import Writer
-from ..errors import FrameIndexError, ParameterError, TrajectoryError
+from ..errors import FrameIndexError, Interrupted, ParameterError, TrajectoryError
 from ..mesh import Box, Tissue
 from ..physics import T1Records, VertexModel
 from ..validation import require_integer
+from .files import (FORMAT, StagedFile, WriteLock, check_output, check_writable, open_hdf5,
+                    reason, reopen_in_place)
 
-FORMAT = "vertexflow-trajectory"
 SCHEMA_VERSION = 1
+
+#: Records are buffered in memory and written (and the file flushed) at least this often,
+#: in seconds, and when a run ends: a killed run loses at most this much, which its
+#: resume recomputes identically.  The first record is written at once.
+FLUSH_SECONDS = 2.0
+#: ... or when this many records are buffered.
+MAX_BUFFERED_RECORDS = 1000
 
 
 def _stored_tissue(frames, index: int, periodic: bool) -> Tissue:
@@ -55,74 +67,73 @@ def _stored_tissue(frames, index: int, periodic: bool) -> Tissue:
                                       Box.from_row(frames["box"][index], periodic))
 
 
-def refuse_existing(path, overwrite: bool = False) -> None:
-    """Refuse to replace an existing file unless ``overwrite``."""
-    if Path(path).exists() and not overwrite:
-        raise TrajectoryError(
-            f"{str(path)!r} already exists; choose another --out, replace it with "
-            "--overwrite, or continue it with --resume"
-        )
-
-
-def _open_for_reading(path) -> h5py.File:
-    """Open read-only; a file still (or last) open for writing, i.e. a live or killed run,
-    is read in single-writer/multiple-reader mode.  Plain mode is tried first because it
-    checks the end of file, so a truncated file fails at once instead of hanging."""
-    try:
-        return h5py.File(path, "r")
-    except OSError as exc:
-        if "already open for write" not in str(exc):
-            raise
-    return h5py.File(path, "r", libver="latest", swmr=True)
-
-
-def _open(path, mode: str) -> h5py.File:
-    path = Path(path)
-    if mode != "w" and not path.exists():
-        raise TrajectoryError(f"no trajectory file at {str(path)!r}; check the path")
-    try:
-        if mode == "r":
-            f = _open_for_reading(path)
-        else:
-            f = h5py.File(path, mode, libver="latest")
-    except OSError as exc:
-        raise TrajectoryError(
-            f"{str(path)!r} cannot be opened as HDF5 ({exc}); the file is corrupt or not a "
-            "vertexflow trajectory: rerun the simulation to a new file"
-        ) from None
-    if mode != "w":
-        if f.attrs.get("format") != FORMAT:
-            f.close()
-            raise TrajectoryError(
-                f"{str(path)!r} is an HDF5 file but not a vertexflow trajectory "
-                f"(no format = {FORMAT!r} attribute)"
-            )
-        version = int(f.attrs.get("schema_version", -1))
-        if version != SCHEMA_VERSION:
-            f.close()
-            raise TrajectoryError(
-                f"{str(path)!r} has schema version {version}; this vertexflow reads version "
-                f"{SCHEMA_VERSION}: use the vertexflow version that wrote it"
-            )
-        for group in ("frames", "observables", "t1"):
-            if group not in f:
-                f.close()
-                raise TrajectoryError(f"{str(path)!r} lacks the group /{group}: the file is corrupt")
+def _checked(f: h5py.File, path) -> h5py.File:
+    """``f`` if it is a vertexflow trajectory of this schema (else closed, and an error)."""
+    problem = None
+    if f.attrs.get("format") != FORMAT:
+        problem = (f"{str(path)!r} is an HDF5 file but not a vertexflow trajectory "
+                   f"(no format = {FORMAT!r} attribute)")
+    elif int(f.attrs.get("schema_version", -1)) != SCHEMA_VERSION:
+        problem = (f"{str(path)!r} has schema version {int(f.attrs.get('schema_version', -1))}; "
+                   f"this vertexflow reads version {SCHEMA_VERSION}: use the vertexflow "
+                   "version that wrote it")
+    else:
+        missing = [g for g in ("frames", "observables", "t1") if g not in f]
+        if missing:
+            problem = f"{str(path)!r} lacks the group /{missing[0]}: the file is damaged"
+    if problem:
+        f.close()
+        raise TrajectoryError(problem)
     return f
 
 
-def _series(group, name, shape, dtype, compress: bool = False):
-    rows = max(1, 4096 // max(1, int(np.prod(shape, dtype=int))))
+def damaged(path, name: str, exc: Exception) -> TrajectoryError:
+    """The error for a dataset whose stored bytes fail their checksum (or cannot be read)."""
+    return TrajectoryError(
+        f"{str(path)!r}: the dataset {name} is damaged ({reason(exc) if isinstance(exc, OSError) else exc}); "
+        "its values cannot be trusted: restore a copy of the file or rerun the simulation"
+    )
+
+
+def verify(f: h5py.File, path) -> None:
+    """Read every dataset of ``f`` once, so that its checksums (fletcher32) are checked;
+    a :class:`TrajectoryError` names the first damaged dataset."""
+    names = []
+    f.visititems(lambda name, obj: names.append(name) if isinstance(obj, h5py.Dataset) else None)
+    for name in names:
+        try:
+            f[name][()]
+        except (OSError, RuntimeError, KeyError) as exc:
+            raise damaged(path, "/" + name, exc) from None
+
+
+def _series(group, name, shape, dtype, rows: int | None = None, compress: bool = False):
+    """A resizable series of rows of ``shape``, chunked, with fletcher32 checksums."""
+    if rows is None:
+        rows = max(1, 4096 // max(1, int(np.prod(shape, dtype=int))))
     extra = {"compression": "lzf", "shuffle": True} if compress else {}
     return group.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape), dtype=dtype,
-                                chunks=(rows, *shape), **extra)
+                                chunks=(rows, *shape), fletcher32=True, **extra)
 
 
 def _append(dataset, rows) -> None:
     rows = np.asarray(rows)
+    if rows.shape[0] == 0:
+        return
     n = dataset.shape[0]
     dataset.resize(n + rows.shape[0], axis=0)
     dataset[n:] = rows
+
+
+def _keep_rows(path, group, keep: np.ndarray) -> None:
+    """Drop the rows of every series of ``group`` after the ``keep`` ones."""
+    n = int(np.count_nonzero(keep))
+    if not np.all(keep[:n]):
+        raise TrajectoryError(f"{str(path)!r} is damaged ({group.name} is not in step order); "
+                              "start a new run")
+    for ds in group.values():
+        if isinstance(ds, h5py.Dataset) and ds.shape[0] > n:
+            ds.resize(n, axis=0)
 
 
 @dataclass
@@ -138,22 +149,38 @@ class Resumed:
     t1: T1Records
 
 
+FRAME_FIELDS = ("step", "time", "box", "positions", "halfedges")
+
+
 class TrajectoryWriter(Writer):
     """Writes a run incrementally; pass it to :meth:`Simulation.run` in ``writers``.
 
-    Create with :meth:`create` (new file) or :meth:`resume` (continue a file).  Frames are
-    stored at the record steps that are multiples of ``frame_every``, so ``frame_every``
-    must be a multiple of the simulation's ``record_every`` (checked when a run starts).
+    Create with :meth:`create` (new file) or :meth:`resume` (continue a file); close it
+    (or use it as a context manager).  Frames are stored at the record steps that are
+    multiples of ``frame_every``, so ``frame_every`` must be a multiple of the
+    simulation's ``record_every`` (checked when a run starts).  When the writer closes,
+    the last record is also stored as a frame (an *end frame*) if it is not one already:
+    the file always ends with the final state of its run, or the last good state of a
+    run that blew up.  Resuming drops that end frame again (the continued run stores its
+    own), so that a resumed run is identical to an uninterrupted one.
+
+    While it is open the writer holds the file's :class:`~vertexflow.io.files.WriteLock`;
+    records are buffered and written every :data:`FLUSH_SECONDS`.  A failed write (a full
+    disk) closes the file and raises a :class:`TrajectoryError` that says what is kept.
     """
 
-    def __init__(self, file: h5py.File, frame_every: int):
+    def __init__(self, file: h5py.File, frame_every: int, path, lock: WriteLock,
+                 staged: StagedFile | None = None, kind: str | None = None):
         self._f = file
         self.frame_every = int(frame_every)
-        self.path = file.filename
+        self.path = str(path)
+        self.kind = kind
+        self._lock = lock
+        self._staged = staged
         # dataset handles, looked up once (a lookup costs more than a small append)
         missing = [name for name in OBSERVABLES if name not in file["observables"]]
         if missing:
-            file.close()
+            self._abandon()
             raise TrajectoryError(
                 f"{self.path!r} has no series for the observable(s) {', '.join(missing)}, "
                 "registered after it was written; continue it with the observables it was "
@@ -161,8 +188,15 @@ class TrajectoryWriter(Writer):
             )
         self._obs = {name: file["observables"][name] for name in OBSERVABLES}
         self._t1 = {name: file["t1"][name] for name in T1Records.FIELDS}
-        self._frames = {name: file["frames"][name]
-                        for name in ("step", "time", "box", "positions", "halfedges")}
+        self._frames = {name: file["frames"][name] for name in FRAME_FIELDS}
+        steps = self._obs["step"]
+        self._stored_step = int(steps[-1]) if steps.shape[0] else -1  # written to the file
+        self._last_step = self._stored_step                          # received
+        self._buffer: list = []        # (observables, flips) per record
+        self._t1_buffer: list = []     # flips without a record
+        self._frame_buffer: list = []  # (step, time, box row, positions, halfedges)
+        self._end_frame = None         # the last record's state, if it is not a frame
+        self._flushed_at = time.monotonic()
 
     def attach(self, sim) -> None:
         """Refuse a simulation whose records do not fall on the frame steps."""
@@ -178,65 +212,91 @@ class TrajectoryWriter(Writer):
     @classmethod
     def create(cls, path, tissue: Tissue, model: VertexModel, params: dict, seed: int,
                frame_every: int, preparation: dict | None = None,
-               overwrite: bool = False, protocol: dict | None = None) -> "TrajectoryWriter":
-        """A new trajectory file; refuses to replace an existing one unless ``overwrite``.
+               overwrite: bool = False, protocol: dict | None = None,
+               inputs=()) -> "TrajectoryWriter":
+        """A new trajectory file at ``path`` (checked by
+        :func:`~vertexflow.io.files.check_output` with ``overwrite`` and ``inputs``).
 
-        ``protocol`` describes a protocol beyond plain dynamics (e.g. a shear ramp), stored
-        as JSON so that it can be resumed."""
+        The file appears at ``path`` with its first frame; until then (and if the run
+        fails before it) an existing file there is untouched.  ``protocol`` describes a
+        protocol beyond plain dynamics (e.g. a shear ramp), stored as JSON so that it can
+        be resumed."""
         frame_every = require_integer("frame_every", frame_every, 1)
-        path = Path(path)
-        refuse_existing(path, overwrite)
-        if path.parent and not path.parent.exists():
-            raise TrajectoryError(f"the folder {str(path.parent)!r} does not exist; create it first")
-        f = _open(path, "w")
-        f.attrs.update({
-            "format": FORMAT, "schema_version": SCHEMA_VERSION, "vertexflow_version": __version__,
-            "created": datetime.datetime.now(datetime.timezone.utc).isoformat(),
-            "seed": int(seed), "params": json.dumps(params), "model": json.dumps(model.to_dict()),
-            "preparation": json.dumps(preparation or {}), "periodic": bool(tissue.box.periodic),
-            "protocol": json.dumps(protocol or {}),
-        })
-        V, H = tissue.n_verts, tissue.n_half_edges
-        frames = f.create_group("frames")
-        frames.create_dataset("step", shape=(0,), maxshape=(None,), dtype="i8", chunks=(256,))
-        frames.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=(256,))
-        frames.create_dataset("box", shape=(0, 3), maxshape=(None, 3), dtype="f8", chunks=(256, 3))
-        frames.create_dataset("positions", shape=(0, V, 2), maxshape=(None, V, 2), dtype="f8",
-                              chunks=(1, V, 2))
-        frames.create_dataset("halfedges", shape=(0, H, 5), maxshape=(None, H, 5), dtype="i4",
-                              chunks=(1, H, 5), compression="lzf", shuffle=True)
-        obs = f.create_group("observables")
-        for entry in OBSERVABLES.values():
-            _series(obs, entry.name, entry.shape, entry.dtype)
-        t1 = f.create_group("t1")
-        # repeated T1s (rhombile regime) make this log long and very compressible
-        _series(t1, "step", (), "i8", compress=True)
-        _series(t1, "time", (), "f8", compress=True)
-        _series(t1, "cells", (4,), "i4", compress=True)
-        _series(t1, "xy", (2,), "f8", compress=True)
-        f.swmr_mode = True
-        return cls(f, frame_every)
+        protocol = protocol or {}
+        real = check_output(path, overwrite, inputs)
+        lock = WriteLock(real).acquire()
+        staged = StagedFile(real)
+        try:
+            f = h5py.File(staged.tmp, "w", libver="latest")
+        except OSError as exc:
+            lock.release()
+            raise TrajectoryError(f"cannot create {str(path)!r} ({reason(exc)})") from None
+        try:
+            f.attrs.update({
+                "format": FORMAT, "schema_version": SCHEMA_VERSION,
+                "vertexflow_version": __version__,
+                "created": datetime.datetime.now(datetime.timezone.utc).isoformat(),
+                "seed": int(seed), "params": json.dumps(params),
+                "model": json.dumps(model.to_dict()),
+                "preparation": json.dumps(preparation or {}),
+                "periodic": bool(tissue.box.periodic), "protocol": json.dumps(protocol),
+            })
+            V, H = tissue.n_verts, tissue.n_half_edges
+            frames = f.create_group("frames")
+            _series(frames, "step", (), "i8", rows=256)
+            _series(frames, "time", (), "f8", rows=256)
+            _series(frames, "box", (3,), "f8", rows=256)
+            _series(frames, "positions", (V, 2), "f8", rows=1)
+            _series(frames, "halfedges", (H, 5), "i4", rows=1, compress=True)
+            obs = f.create_group("observables")
+            for entry in OBSERVABLES.values():
+                _series(obs, entry.name, entry.shape, entry.dtype)
+            t1 = f.create_group("t1")
+            # repeated T1s (rhombile regime) make this log long and very compressible
+            _series(t1, "step", (), "i8", compress=True)
+            _series(t1, "time", (), "f8", compress=True)
+            _series(t1, "cells", (4,), "i4", compress=True)
+            _series(t1, "xy", (2,), "f8", compress=True)
+            f.swmr_mode = True
+        except OSError as exc:
+            _close_quietly(f)
+            staged.discard()
+            lock.release()
+            raise TrajectoryError(f"cannot write {str(path)!r} ({reason(exc)}); nothing was "
+                                  "kept") from None
+        return cls(f, frame_every, path, lock, staged, protocol.get("kind"))
 
     @classmethod
     def resume(cls, path, steps: int | None = None) -> Resumed:
-        """Reopen ``path`` for appending, to run up to ``steps`` total steps (stored in the
-        parameters; default: the stored value).
+        """Reopen ``path`` for appending, in place, to run up to ``steps`` total steps
+        (stored in the parameters; default: the stored value).
 
-        Returns a :class:`Resumed`: the state of the last frame, its step, the stored run
-        parameters and the T1 log up to it.  Observables and flips recorded
-        after that frame are dropped (the resumed run recomputes them identically).
+        Every dataset's checksum is checked first.  Returns a :class:`Resumed`: the state
+        of the last frame, its step, the stored run parameters and the T1 log up to it.
+        Observables and flips recorded after that frame are dropped (the resumed run
+        recomputes them identically), and so is an end frame.
         """
-        f = _reopen_for_append(path)
+        real = check_writable(path)
+        lock = WriteLock(real).acquire()
         try:
+            f = _checked(reopen_in_place(real), path)
+        except BaseException:
+            lock.release()
+            raise
+        try:
+            verify(f, path)
             frames = f["frames"]
             if frames["step"].shape[0] == 0:
                 raise TrajectoryError(
-                    f"{str(path)!r} holds no frame yet (killed before the first record); "
-                    "start a new run"
+                    f"{str(path)!r} holds no frame (its run stopped before the first one); "
+                    "start a new run with --overwrite"
                 )
             step = int(frames["step"][-1])
             params = json.loads(f.attrs["params"])
-            recorded = int(f["observables/step"][-1]) if f["observables/step"].shape[0] else step
+            protocol = json.loads(f.attrs.get("protocol", "{}"))
+            frame_every, record_every = int(params["frame_every"]), int(params["record_every"])
+            obs_steps = f["observables/step"][...]
+            recorded = int(obs_steps[-1]) if obs_steps.size else step
             if steps is not None:
                 if steps < recorded:
                     raise TrajectoryError(
@@ -246,101 +306,141 @@ class TrajectoryWriter(Writer):
                 params["steps"] = int(steps)
                 f.attrs["params"] = json.dumps(params)
             tissue = _stored_tissue(frames, -1, bool(f.attrs["periodic"]))
-            _truncate(path, f["observables"], f["observables/step"][...] <= step)
-            _truncate(path, f["t1"], f["t1/step"][...] < step)
+            end_frame = None
+            if step % frame_every:  # an end frame: stored again if the run adds no record
+                end_frame = tuple(frames[name][-1] for name in FRAME_FIELDS)
+                n = frames["step"].shape[0]
+                _keep_rows(path, frames, np.arange(n) < n - 1)
+            on_grid = step % record_every == 0
+            _keep_rows(path, f["observables"], (obs_steps < step) | ((obs_steps == step) & on_grid))
+            _keep_rows(path, f["t1"], f["t1/step"][...] < step)
             t1 = T1Records(*(f["t1"][name][...] for name in T1Records.FIELDS))
-        except (KeyError, ValueError) as exc:
-            f.close()
-            raise TrajectoryError(f"{str(path)!r} is corrupt ({exc}); start a new run") from None
-        except TrajectoryError:
-            f.close()
+        except (KeyError, ValueError, TypeError) as exc:
+            _close_quietly(f)
+            lock.release()
+            raise TrajectoryError(f"{str(path)!r} is damaged ({exc}); start a new run") from None
+        except BaseException:
+            _close_quietly(f)
+            lock.release()
             raise
         f.swmr_mode = True
-        return Resumed(cls(f, int(params["frame_every"])), tissue, step, params, t1)
+        writer = cls(f, frame_every, path, lock, kind=protocol.get("kind"))
+        writer._end_frame = end_frame
+        return Resumed(writer, tissue, step, params, t1)
 
     # ------------------------------------------------------------------ writing
     def series(self, name: str) -> np.ndarray:
         """The stored values of the observable ``name`` (e.g. to continue a curve)."""
+        self.flush()
         return self._obs[name][...]
 
     def has_step(self, step: int) -> bool:
         """Whether observables of ``step`` are already stored."""
-        steps = self._obs["step"]
-        return steps.shape[0] > 0 and int(steps[-1]) >= step
+        return self._last_step >= step
+
+    @property
+    def stored_step(self) -> int:
+        """The last step whose record is written to the file (-1: none)."""
+        return self._stored_step
 
     def record_t1(self, flips: T1Records) -> None:
-        """Append a batch of flips."""
-        if len(flips) == 0:
-            return
-        for name in T1Records.FIELDS:
-            _append(self._t1[name], getattr(flips, name))
+        """Store a batch of flips that comes without a record."""
+        if len(flips):
+            self._t1_buffer.append(flips)
 
     def record(self, observables, flips: T1Records, tissue: Tissue) -> None:
-        """Append the flips since the last record, the observables and, every
-        ``frame_every`` steps, a frame of ``tissue``; flush."""
-        self.record_t1(flips)
-        for name, dataset in self._obs.items():
-            _append(dataset, [observables[name]])
-        step = observables["step"]
+        """Store the flips since the last record, the observables and, every
+        ``frame_every`` steps, a frame of ``tissue``."""
+        step = int(observables["step"])
+        state = (step, observables["time"], tissue.box.row, tissue.positions.copy(),
+                 tissue.halfedge_table())
         if step % self.frame_every == 0:
-            fr = self._frames
-            _append(fr["step"], [step])
-            _append(fr["time"], [observables["time"]])
-            _append(fr["box"], [tissue.box.row])
-            _append(fr["positions"], [tissue.positions])
-            _append(fr["halfedges"], [tissue.halfedge_table()])
-        self._f.flush()
+            self._frame_buffer.append(state)
+            self._end_frame = None
+        else:
+            self._end_frame = state
+        self._buffer.append((observables, T1Records.join([*self._t1_buffer, flips])))
+        self._t1_buffer = []
+        self._last_step = step
+        if (self._staged is not None and not self._staged.promoted
+                or len(self._buffer) >= MAX_BUFFERED_RECORDS
+                or time.monotonic() - self._flushed_at >= FLUSH_SECONDS):
+            self.flush()
+
+    def flush(self) -> None:
+        """Write every buffered record, flip and frame, and flush the file."""
+        if not self._f.id.valid:
+            return
+        try:
+            flips = T1Records.join([fl for _, fl in self._buffer] + self._t1_buffer)
+            for name in T1Records.FIELDS:
+                _append(self._t1[name], getattr(flips, name))
+            if self._buffer:
+                for name, dataset in self._obs.items():
+                    _append(dataset, [obs[name] for obs, _ in self._buffer])
+            if self._frame_buffer:
+                for k, name in enumerate(FRAME_FIELDS):
+                    _append(self._frames[name], [fr[k] for fr in self._frame_buffer])
+            self._f.flush()
+        except OSError as exc:
+            self._fail(exc)
+        if self._buffer:
+            self._stored_step = int(self._buffer[-1][0]["step"])
+        self._buffer, self._t1_buffer, self._frame_buffer = [], [], []
+        self._flushed_at = time.monotonic()
+        if self._staged is not None and not self._staged.promoted and self._frames["step"].shape[0]:
+            self._staged.promote()
+
+    def _fail(self, exc: OSError):
+        kept = self._staged is None or self._staged.promoted
+        self._abandon()
+        what = (f"it keeps every step up to {self._stored_step}; free space, then continue it "
+                "(--resume)" if kept else "nothing was kept")
+        raise TrajectoryError(f"writing {self.path!r} failed ({reason(exc)}); {what}") from None
+
+    def _abandon(self) -> None:
+        _close_quietly(self._f)
+        if self._staged is not None:
+            self._staged.discard()
+        self._lock.release()
 
     def close(self) -> None:
-        if self._f.id.valid:
-            self._f.flush()
-            self._f.close()
+        """Store the end frame, write what is buffered, close the file, release the lock."""
+        if not self._f.id.valid:
+            return
+        if self._end_frame is not None:
+            self._frame_buffer.append(self._end_frame)
+            self._end_frame = None
+        self.flush()
+        self._abandon()
+
+    @property
+    def written(self) -> str | None:
+        """The path of the file if it exists there (it appears with its first frame)."""
+        return self.path if self._staged is None or self._staged.promoted else None
 
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, exc_type, exc, tb):
         self.close()
+        if exc_type is KeyboardInterrupt:
+            raise Interrupted(self.written, self._stored_step, self.kind) from None
 
 
-def _reopen_for_append(path) -> h5py.File:
-    """Open a trajectory for appending, also after its writer was killed.
-
-    A writer killed in single-writer/multiple-reader mode leaves the file marked "open
-    for writing", which HDF5 refuses to reopen for writing (its h5clear tool would clear
-    the mark).  The file is still readable, so it is copied to a fresh file that then
-    replaces it; this costs one copy of the file per resume.
-    """
-    path = Path(path)
-    tmp = path.with_name(path.name + ".resume-tmp")
-    src = _open(path, "r")
+def _close_quietly(f: h5py.File) -> None:
     try:
-        with h5py.File(tmp, "w", libver="latest") as dst:
-            dst.attrs.update(dict(src.attrs))
-            for group in ("frames", "observables", "t1"):
-                src.copy(src[group], dst, name=group)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise TrajectoryError(f"{str(path)!r} could not be copied for resuming ({exc})") from None
-    finally:
-        src.close()
-    os.replace(tmp, path)
-    return _open(path, "r+")
-
-
-def _truncate(path, group, keep: np.ndarray) -> None:
-    """Drop the rows of every series of ``group`` after the ``keep`` ones."""
-    n = int(np.count_nonzero(keep))
-    if not np.all(keep[:n]):
-        raise TrajectoryError(f"{str(path)!r} is corrupt ({group.name} is not in step order); "
-                              "start a new run")
-    for ds in group.values():
-        if isinstance(ds, h5py.Dataset) and ds.shape[0] > n:
-            ds.resize(n, axis=0)
+        if f.id.valid:
+            f.close()
+    except Exception:  # a file whose last write failed may not close cleanly
+        pass
 
 
 class Trajectory:
     """Read access to a trajectory file (use as a context manager or call :meth:`close`).
+
+    Every read checks the checksums of what it reads; a damaged dataset raises a
+    :class:`TrajectoryError` that names it (:meth:`verify` checks the whole file).
 
     Example
     -------
@@ -350,18 +450,32 @@ class Trajectory:
 
     def __init__(self, path):
         self.path = str(path)
-        self._f = _open(path, "r")
+        self._f = _checked(open_hdf5(path), path)
         try:
-            self.params = json.loads(self._f.attrs["params"])
-            self.model = VertexModel(**json.loads(self._f.attrs["model"]))
-            self.preparation = json.loads(self._f.attrs["preparation"])
-            self.protocol = json.loads(self._f.attrs.get("protocol", "{}"))
-        except (KeyError, ValueError, TypeError) as exc:
+            attrs = self._f.attrs
+            self.params = json.loads(attrs["params"])
+            self.model = VertexModel(**json.loads(attrs["model"]))
+            self.preparation = json.loads(attrs["preparation"])
+            self.protocol = json.loads(attrs.get("protocol", "{}"))
+            self.seed = int(attrs["seed"])
+            self.version = str(attrs["vertexflow_version"])
+            self.periodic = bool(attrs["periodic"])
+        except (KeyError, ValueError, TypeError, OSError) as exc:
             self._f.close()
-            raise TrajectoryError(f"{self.path!r} has corrupt metadata ({exc})") from None
-        self.seed = int(self._f.attrs["seed"])
-        self.version = str(self._f.attrs["vertexflow_version"])
-        self.periodic = bool(self._f.attrs["periodic"])
+            raise TrajectoryError(f"{self.path!r} has damaged metadata ({exc}); restore a "
+                                  "copy or rerun the simulation") from None
+
+    def _read(self, name: str, index=()):
+        """``self._f[name][index]``, a damaged dataset reported by name."""
+        try:
+            return self._f[name][index]
+        except (OSError, RuntimeError, KeyError) as exc:
+            raise damaged(self.path, "/" + name, exc) from None
+
+    def verify(self) -> "Trajectory":
+        """Check the checksum of every stored dataset; returns itself."""
+        verify(self._f, self.path)
+        return self
 
     @property
     def n_frames(self) -> int:
@@ -369,11 +483,11 @@ class Trajectory:
 
     @property
     def frame_steps(self) -> np.ndarray:
-        return self._f["frames/step"][...]
+        return self._read("frames/step")
 
     @property
     def frame_times(self) -> np.ndarray:
-        return self._f["frames/time"][...]
+        return self._read("frames/time")
 
     def frame(self, index: int = -1) -> Tissue:
         """The stored frame ``index`` (negative counts from the end) as a :class:`Tissue`."""
@@ -383,14 +497,15 @@ class Trajectory:
         if not -n <= index < n:
             raise FrameIndexError(f"frame {index} out of range: the file has {n} frames; use "
                                   f"0..{n - 1} (or -1 for the last)")
-        return _stored_tissue(self._f["frames"], index, self.periodic)
+        box = Box.from_row(self._read("frames/box", index), self.periodic)
+        return Tissue.from_halfedge_table(self._read("frames/positions", index),
+                                          self._read("frames/halfedges", index), box)
 
     def beta_at(self, step: int) -> float:
         """The activity beta recorded at ``step`` (it changes during an activity ramp)."""
-        g = self._f["observables"]
-        steps = g["step"][...]
+        steps = self._read("observables/step")
         k = int(np.searchsorted(steps, step, side="right")) - 1
-        return float(g["beta"][max(k, 0)]) if steps.size else self.model.beta
+        return float(self._read("observables/beta", max(k, 0))) if steps.size else self.model.beta
 
     def model_at(self, step: int) -> VertexModel:
         """The model at ``step``, with the beta recorded then (activity ramps)."""
@@ -407,17 +522,19 @@ class Trajectory:
     def observables(self) -> dict:
         """Every stored observable series as a numpy array, by name (``stress`` is
         (R, 2, 2))."""
-        g = self._f["observables"]
-        return {name: g[name][...] for name in self.observable_names}
+        return {name: self._read("observables/" + name) for name in self.observable_names}
+
+    @property
+    def n_records(self) -> int:
+        return int(self._f["observables/step"].shape[0])
 
     def last_observables(self) -> Observables:
         """The last recorded observables (ints, floats and lists)."""
-        g = self._f["observables"]
-        if g["step"].shape[0] == 0:
+        if self.n_records == 0:
             raise TrajectoryError(f"{self.path!r} holds no recorded observables yet")
         out = {}
         for name in self.observable_names:
-            value = g[name][-1]
+            value = self._read("observables/" + name, -1)
             out[name] = (value.tolist() if value.ndim else
                          int(value) if value.dtype.kind == "i" else float(value))
         return Observables(out)
@@ -425,8 +542,7 @@ class Trajectory:
     @property
     def t1_log(self) -> T1Records:
         """Every T1 flip: ``step``, ``time``, ``cells`` (T, 4), ``xy`` (T, 2)."""
-        g = self._f["t1"]
-        return T1Records(*(g[name][...] for name in T1Records.FIELDS))
+        return T1Records(*(self._read("t1/" + name) for name in T1Records.FIELDS))
 
     def close(self) -> None:
         if self._f.id.valid:
