@@ -99,7 +99,8 @@ def test_unknown_shape_tensor(tmp_path, capsys):
         vf.shape_tensors(_tissue(), "foo")
     code, _, err = run_cli(capsys, "run", "--out", tmp_path / "x.h5", "--cells", "100",
                            "--shape-tensor", "foo", "--quiet")
-    assert code == 2 and "shape_tensor = 'foo'" in err and SHAPES in err
+    assert code == 2 and "--shape-tensor: invalid choice: 'foo'" in err
+    assert all(name in err for name in SHAPES.split(", "))
 
 
 # --------------------------------------------------------------------------- invalid input mesh

@@ -31,13 +31,14 @@ N_BLOCKS = 10
 
 def block_mean(values: np.ndarray, n_blocks: int = N_BLOCKS) -> tuple[float, float]:
     """Mean of a stress series and its standard error from ``n_blocks`` block means
-    (block averaging accounts for correlated samples); error 0 for fewer than 2 blocks."""
+    (block averaging accounts for correlated samples); the error is NaN (unknown) for
+    fewer than 2 samples."""
     values = np.asarray(values, dtype=float)
     if values.size == 0:
         raise ParameterError("no stress samples in the averaging window; lengthen the window")
     n = min(n_blocks, values.size)
     if n < 2:
-        return float(values.mean()), 0.0
+        return float(values.mean()), float("nan")
     blocks = np.array([b.mean() for b in np.array_split(values, n)])
     return float(values.mean()), float(blocks.std(ddof=1) / np.sqrt(n))
 
@@ -120,14 +121,14 @@ def step_shear(sim: Simulation, strain: float = defaults.SHEAR_STRAIN,
     writers = (series, *writers)
     n_window = _steps(sim, "window", window)
     n_relax = _steps(sim, "relax", relax)
-    sim.run(n_window, writers=writers, progress=progress)
+    sim.run(n_window, writers=writers, progress=progress and "before the step")
     k_before = len(series.sigma_xy) - n_window // sim.record_every
     before = series.since(k_before)
     sim.set_strain(sim.strain + strain)
     k_relax = len(series.sigma_xy)
-    sim.run(n_relax, writers=writers, progress=progress)
+    sim.run(n_relax, writers=writers, progress=progress and "relaxing")
     k_after = len(series.sigma_xy)
-    sim.run(n_window, writers=writers, progress=progress)
+    sim.run(n_window, writers=writers, progress=progress and "after the step")
     after = series.since(k_after)
     mean_b, err_b = block_mean(before)
     mean_a, err_a = block_mean(after)
@@ -152,8 +153,15 @@ class RampResult:
     yield_strain: float
     G_xy: float
 
+    @property
+    def yielded(self) -> bool:
+        """Whether sigma_xy peaked within the ramp (its maximum is not the last point);
+        otherwise :attr:`yield_stress` is only a lower bound."""
+        return int(np.argmax(self.sigma_xy)) < self.sigma_xy.size - 1
+
     def to_dict(self) -> dict:
-        return {"yield_stress": self.yield_stress, "yield_strain": self.yield_strain,
+        return {"yielded": self.yielded,
+                "yield_stress": self.yield_stress, "yield_strain": self.yield_strain,
                 "G_xy": self.G_xy, "strain": self.strain.tolist(),
                 "sigma_xy": self.sigma_xy.tolist(), "n_T1": self.n_T1.tolist()}
 

@@ -80,6 +80,7 @@ def prepared_tissue(config: RunConfig, log: Log = None, progress: bool = False):
     noise (supplement Sec. I.A: the noise is applied at t = 0, after the preparation).
     Returns ``(tissue, report)``, the :class:`PreparationReport` or None."""
     tissue = build_tissue(config)
+    simulation_from_config(tissue, config)  # every parameter checked before the preparation
     report = None
     if config.prepare and tissue.box.periodic:
         report = prepare_stress_free(tissue, model_from_config(config), dt=config.dt,

@@ -30,7 +30,7 @@ def require_integer(name: str, value, minimum: int, maximum: int | None = None,
     if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
         raise ParameterError(f"{name} = {value!r}; expected an integer >= {minimum}")
     if maximum is not None and value > maximum:
-        raise ParameterError(f"{name} = {value!r} is too large; expected at most {maximum:.3g}"
+        raise ParameterError(f"{name} = {value!r} is too large; expected at most {maximum:g}"
                              + (f" ({why})" if why else ""))
     return int(value)
 

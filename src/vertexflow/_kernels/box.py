@@ -12,6 +12,12 @@ import numpy as np
 from numba import njit
 
 
+#: Displacements longer than this many box lengths are not between neighbours of a tissue
+#: kept in its box (positions are wrapped at least every few steps): :func:`min_image`
+#: returns NaN for them, which stops a run as a blow-up (a cell with a NaN area).
+MAX_IMAGES = 4.0
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def min_image(dx, dy, box):
     """Minimum-image displacement ``(dx, dy)`` in the box ``box = [Lx, Ly, strain, periodic, 1/Lx, 1/Ly]``.
@@ -19,13 +25,15 @@ def min_image(dx, dy, box):
     Lees-Edwards convention (supplement, Sec. I.C.1): first the y image is removed,
     shifting x by ``strain * Ly`` per image, then the x image.  For ``strain = 0`` this is
     the ordinary rectangular minimum image; for ``periodic = 0`` it returns ``(dx, dy)``.
+    Constant time: a displacement of more than :data:`MAX_IMAGES` box lengths in y (or in
+    x beyond what the strain shifts) returns NaN, as does non-finite input.
     """
     if box[3] == 0.0:
         return dx, dy
     # Image shifts by repeated subtraction: exact, and about twice as fast as floor() in
     # the hot loops, since nearly every vector needs no shift (positions are kept near
-    # the box).  Non-finite input returns NaN instead of looping forever.
-    if not (abs(dx) + abs(dy) < 1e300):
+    # the box); the bounds below keep the loops to a few rounds.
+    if not abs(dy) < MAX_IMAGES * box[1]:
         return np.nan, np.nan
     half_y = 0.5 * box[1]
     while dy >= half_y:
@@ -34,6 +42,11 @@ def min_image(dx, dy, box):
     while dy < -half_y:
         dy += box[1]
         dx += box[2] * box[1]
+    if not abs(dx) < MAX_IMAGES * box[0]:
+        # far in x: a large Lees-Edwards strain, or a point that left the box
+        if not abs(dx) < MAX_IMAGES * (box[0] + abs(box[2]) * box[1]):
+            return np.nan, np.nan
+        dx -= np.floor(dx * box[4]) * box[0]
     half_x = 0.5 * box[0]
     while dx >= half_x:
         dx -= box[0]
@@ -74,6 +87,15 @@ def wrap_positions(positions, box):
 
 @njit(cache=True, error_model="numpy")
 def min_image_array(d, box):
-    """Minimum image of every row of the displacements ``d`` (n, 2), in place."""
+    """Minimum image of every row of the displacements ``d`` (n, 2), in place: any
+    finite displacement, also one of many box lengths (whose images are first removed
+    with ``floor``, in constant time; non-finite rows become NaN)."""
     for i in range(d.shape[0]):
-        d[i, 0], d[i, 1] = min_image(d[i, 0], d[i, 1], box)
+        dx, dy = d[i, 0], d[i, 1]
+        if box[3] != 0.0 and abs(dy) >= MAX_IMAGES * box[1] and abs(dy) < np.inf:
+            n = np.floor(dy * box[5])
+            dy -= n * box[1]
+            dx -= n * box[2] * box[1]
+        if box[3] != 0.0 and abs(dx) >= MAX_IMAGES * box[0] and abs(dx) < np.inf:
+            dx -= np.floor(dx * box[4]) * box[0]
+        d[i, 0], d[i, 1] = min_image(dx, dy, box)

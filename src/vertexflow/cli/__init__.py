@@ -9,10 +9,12 @@ prints.  Errors print one line naming the problem and the fix and exit with 2.
 
 from __future__ import annotations
 
+import shlex
 import sys
 
 from .._version import __version__
-from ..errors import VertexflowError
+from ..errors import Interrupted, VertexflowError
+from ..io.files import reason
 from . import activity, media, run, shear
 from .common import Parser
 
@@ -40,13 +42,39 @@ def main(argv=None) -> int:
         parser.subcommands[name].error(f"unrecognized arguments: {' '.join(extra)}")
     try:
         return args.handler(args)
+    except Interrupted as exc:
+        print(f"\nvertexflow: {exc}{continuation(exc)}", file=sys.stderr)
+        return 130
     except VertexflowError as exc:
         print(f"vertexflow: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # e.g. `vertexflow info --json run.h5 | head`
         sys.stderr.close()
         return 0
+    except OSError as exc:  # a file the command reads or writes (vertexflow's own are checked)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"vertexflow: error: {where}{reason(exc)}; check the path and its permissions",
+              file=sys.stderr)
+        return 2
+    except MemoryError:
+        print("vertexflow: error: out of memory; use fewer --cells, or fewer frames",
+              file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
-        print("\nvertexflow: interrupted; the trajectory keeps every recorded step: continue it "
-              "with --resume", file=sys.stderr)
+        print("\nvertexflow: interrupted", file=sys.stderr)
         return 130
+
+
+#: How an interrupted trajectory of each protocol is continued.
+CONTINUE = {None: "vertexflow run --out {path} --resume",
+            "shear_ramp": "vertexflow shear ramp --out {path} --resume",
+            "activity_ramp": "vertexflow activity-ramp --out {path} --resume"}
+
+
+def continuation(exc: Interrupted) -> str:
+    """What to do after an interruption, on the command line."""
+    if exc.path is None:
+        return ""
+    if exc.kind not in CONTINUE:
+        return "; this protocol cannot be continued: rerun it"
+    return f"; continue it with: {CONTINUE[exc.kind].format(path=shlex.quote(exc.path))}"

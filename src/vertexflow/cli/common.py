@@ -4,6 +4,8 @@ are gathered (defaults, then a TOML file, then the command line)."""
 from __future__ import annotations
 
 import argparse
+import json
+import math
 
 from .. import defaults
 from ..config import RunConfig, load_toml
@@ -19,7 +21,9 @@ class Parser(argparse.ArgumentParser):
         options = sorted({o for a in self._actions for o in a.option_strings if o.startswith("--")})
         hint = f"\nvalid options: {' '.join(options)}" if "unrecognized" in message else ""
         if "required: command" in message:
-            hint = "\ncommands: run (simulate), info (inspect a trajectory); see vertexflow --help"
+            commands = [c.dest for a in self._actions if a.dest == "command"
+                        for c in a._choices_actions]
+            hint = f"\ncommands: {', '.join(commands)}; see vertexflow COMMAND --help"
         self.exit(2, f"{self.prog}: error: {message}{hint}\n")
 
 
@@ -60,14 +64,39 @@ RUN_OPTIONS = (
 )
 
 
+#: The valid values of the run options that name something.
+CHOICES = {"init": tuple(INITS), "shape_tensor": tuple(SHAPE_TENSORS), "t1_rule": tuple(T1_RULES)}
+
+
 def add_run_options(parser, skip=()) -> None:
     """The run parameters (all but the keys in ``skip``), ``--config`` and ``--no-prepare``."""
     parser.add_argument("--config", help="TOML file of run parameters (command-line values win)")
     for option, key, kind, text in RUN_OPTIONS:
         if key not in skip:
-            parser.add_argument(option, dest=key, type=kind, default=None, help=text)
+            parser.add_argument(option, dest=key, type=kind, default=None, help=text,
+                                choices=CHOICES.get(key))
     parser.add_argument("--no-prepare", dest="prepare", action="store_false", default=None,
-                        help="skip the stress-free preparation of periodic tissues")
+                        help="skip the stress-free preparation of periodic tissues "
+                             "(default: prepare them, supplement Sec. I.B)")
+
+
+def add_protocol_options(parser, options) -> None:
+    """Float options ``(flag, default, help)`` of a protocol.  They are stored as None
+    when not given, so that a resume can tell the options given (which must repeat the
+    stored protocol) from the defaults (:func:`protocol_values`)."""
+    for flag, default, text in options:
+        parser.add_argument(flag, type=float, default=None, help=f"{text} (default {default:g})")
+
+
+def protocol_values(args, options, given_only: bool = False) -> dict:
+    """The values of the protocol ``options`` by key: those given, or all with defaults."""
+    out = {}
+    for flag, default, _ in options:
+        key = flag.lstrip("-").replace("-", "_")
+        value = getattr(args, key)
+        if value is not None or not given_only:
+            out[key] = default if value is None else value
+    return out
 
 
 def command_line_values(args) -> dict:
@@ -85,3 +114,19 @@ def config_values(args) -> dict:
 
 def run_config(args) -> RunConfig:
     return RunConfig.from_dict(config_values(args))
+
+
+def finite_or_none(value):
+    """``value`` with every non-finite float (NaN, inf) replaced by None, recursively."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite_or_none(v) for v in value]
+    return value
+
+
+def print_json(data, indent=None) -> None:
+    """Print ``data`` as strict JSON (a non-finite number, which JSON lacks, as null)."""
+    print(json.dumps(finite_or_none(data), indent=indent, allow_nan=False))

@@ -9,7 +9,8 @@ import numpy as np
 from ..analysis import OBSERVABLES
 from ..io import open_trajectory
 from ..runner import resume_run, start_run
-from .common import add_run_options, config_values, run_config
+from .. import defaults
+from .common import add_run_options, config_values, print_json, run_config
 
 
 def add_parsers(sub) -> dict:
@@ -54,7 +55,8 @@ def info_dict(path) -> dict:
         out.update({"params": traj.params, "model": traj.model.to_dict(), "seed": traj.seed,
                     "vertexflow_version": traj.version, "n_frames": traj.n_frames,
                     "n_records": int(traj.observables["step"].shape[0]),
-                    "preparation": traj.preparation, "path": str(path)})
+                    "preparation": traj.preparation, "protocol": traj.protocol,
+                    "path": str(path)})
     return out
 
 
@@ -69,13 +71,21 @@ def _fmt(value) -> str:
 def cmd_info(args) -> int:
     data = info_dict(args.path)
     if args.json:
-        print(json.dumps(data, indent=2))
+        print_json(data, indent=2)
         return 0
     print(f"{data['path']}  (vertexflow {data['vertexflow_version']}, seed {data['seed']}, "
           f"{data['n_records']} records, {data['n_frames']} frames)")
     print("\nparameters")
     for key, value in data["params"].items():
+        if key == "t1_new_length" and value is None:
+            value = f"{defaults.T1_NEW_LENGTH_FACTOR * data['params']['t1_threshold']:g} " \
+                    f"({defaults.T1_NEW_LENGTH_FACTOR:g} t1_threshold)"
         print(f"  {key:<16}{_fmt(value)}")
+    if data["protocol"]:
+        print(f"\nprotocol {data['protocol'].get('kind')}")
+        for key, value in data["protocol"].items():
+            if key != "kind":
+                print(f"  {key:<16}{_fmt(value)}")
     print("\nlast observables")
     for key in (name for name in OBSERVABLES if name in data):
         print(f"  {key:<16}{_fmt(data[key])}")

@@ -2,13 +2,24 @@
 
 from __future__ import annotations
 
-import json
-
 from .. import defaults
 from ..config import RunConfig
 from ..errors import ParameterError
 from ..runner import resume_shear_ramp, run_shear_ramp, run_step_shear
-from .common import Parser, add_run_options, command_line_values, run_config
+from .common import (Parser, add_protocol_options, add_run_options, command_line_values,
+                     print_json, protocol_values, run_config)
+
+#: The options of each protocol: (flag, default, help).
+RELAX = (("--relax", defaults.SHEAR_RELAX,
+          "relaxation time after the strain step(s), gamma/(K_A A0)"),)
+STEP_OPTIONS = (
+    ("--strain", defaults.SHEAR_STRAIN, "step strain"),
+    ("--window", defaults.SHEAR_WINDOW, "averaging window before and after, gamma/(K_A A0)"),
+)
+RAMP_OPTIONS = (
+    ("--strain-step", defaults.SHEAR_STRAIN_STEP, "strain increment"),
+    ("--max-strain", defaults.SHEAR_MAX_STRAIN, "total strain"),
+)
 
 
 def add_parsers(sub) -> dict:
@@ -19,28 +30,20 @@ def add_parsers(sub) -> dict:
         "step", help="step strain: long-time shear modulus G_xy",
         description="Average sigma_xy over --window, impose --strain, relax for --relax, "
                     "average again: G_xy = (<sigma_xy>_after - <sigma_xy>_before)/strain.")
-    step.add_argument("--strain", type=float, default=defaults.SHEAR_STRAIN,
-                      help=f"step strain (default {defaults.SHEAR_STRAIN:g})")
-    step.add_argument("--window", type=float, default=defaults.SHEAR_WINDOW,
-                      help="averaging window before and after, time units "
-                           f"(default {defaults.SHEAR_WINDOW:g})")
+    add_protocol_options(step, STEP_OPTIONS)
     ramp = kinds.add_parser(
         "ramp", help="quasi-static shear ramp: stress-strain curve, yield stress",
         description="Raise the strain by --strain-step, relax for --relax, record sigma_xy; "
                     "up to --max-strain. Reports the yield stress (max sigma_xy) and G_xy.")
-    ramp.add_argument("--strain-step", type=float, default=defaults.SHEAR_STRAIN_STEP,
-                      help=f"default {defaults.SHEAR_STRAIN_STEP:g}")
-    ramp.add_argument("--max-strain", type=float, default=defaults.SHEAR_MAX_STRAIN,
-                      help=f"default {defaults.SHEAR_MAX_STRAIN:g}")
+    add_protocol_options(ramp, RAMP_OPTIONS)
     ramp.add_argument("--resume", action="store_true", help="continue the ramp stored in --out")
     for p, default_out in ((step, None), (ramp, "ramp.h5")):
         p.add_argument("source", nargs="?", help="trajectory whose last frame is sheared "
                        "(default: a new tissue from the run options below)")
-        p.add_argument("--relax", type=float, default=defaults.SHEAR_RELAX,
-                       help="relaxation time after the strain step(s), time units "
-                            f"(default {defaults.SHEAR_RELAX:g})")
+        add_protocol_options(p, RELAX)
         p.add_argument("--out", default=default_out, help="trajectory file of the protocol"
-                       + ("" if default_out is None else f" (default {default_out})"))
+                       + (" (default: none, nothing is saved)" if default_out is None
+                          else f" (default {default_out})"))
         p.add_argument("--json", action="store_true", help="print the result as one JSON object")
         p.add_argument("--overwrite", action="store_true", help="replace an existing --out")
         p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -66,23 +69,36 @@ def cmd_shear(args) -> int:
     progress = not args.quiet
     log = None if args.json else print
     if args.protocol == "step":
-        result = run_step_shear(args.source, _shear_config(args), args.strain, args.relax,
-                                args.window, args.out, progress, args.overwrite, log)
+        result = run_step_shear(args.source, _shear_config(args), out=args.out,
+                                progress=progress, overwrite=args.overwrite, log=log,
+                                **protocol_values(args, STEP_OPTIONS + RELAX))
         if args.json:
-            print(json.dumps(result.to_dict()))
+            print_json(result.to_dict())
         else:
-            print(f"G_xy = {result.G_xy:.6g} +- {result.G_xy_err:.2g}  (strain {result.strain:g}; "
+            error = (f"{result.G_xy_err:.2g}" if result.G_xy_err == result.G_xy_err else
+                     "? (a window holds fewer than two samples: lengthen --window)")
+            print(f"G_xy = {result.G_xy:.6g} +- {error}  (strain {result.strain:g}; "
                   f"sigma_xy {result.sigma_before:.4g} -> {result.sigma_after:.4g})")
         return 0
     if args.resume:
-        result = resume_shear_ramp(args.out, progress)
+        if args.source is not None or command_line_values(args) or args.config:
+            raise ParameterError("--resume continues the ramp stored in --out with its own "
+                                 "source and parameters; drop the source file and run options")
+        result = resume_shear_ramp(args.out, progress,
+                                   protocol_values(args, RAMP_OPTIONS + RELAX, given_only=True))
     else:
-        result = run_shear_ramp(args.source, _shear_config(args), args.strain_step, args.relax,
-                                args.max_strain, args.out, progress, args.overwrite, log)
+        result = run_shear_ramp(args.source, _shear_config(args), out=args.out,
+                                progress=progress, overwrite=args.overwrite, log=log,
+                                **protocol_values(args, RAMP_OPTIONS + RELAX))
     if args.json:
-        print(json.dumps(result.to_dict()))
+        print_json(result.to_dict())
     else:
-        print(f"yield stress {result.yield_stress:.6g} at strain {result.yield_strain:g}; "
-              f"G_xy (initial slope) = {result.G_xy:.6g}")
+        if result.yielded:
+            print(f"yield stress {result.yield_stress:.6g} at strain {result.yield_strain:g}; "
+                  f"G_xy (initial slope) = {result.G_xy:.6g}")
+        else:
+            print(f"no yield up to strain {result.strain[-1]:g} (sigma_xy was still rising, "
+                  f"at {result.yield_stress:.6g}; raise --max-strain); G_xy (initial slope) = "
+                  f"{result.G_xy:.6g}")
         print(f"stress-strain curve written to {args.out}")
     return 0

@@ -171,7 +171,7 @@ class Simulation:
         sequence of updaters.  ``strain_rate`` (units 1/time) shears a periodic box
         continuously, inside the kernel: after every step the strain grows by
         ``strain_rate * dt`` and the vertices move affinely with it.  ``progress`` shows
-        a progress bar.
+        a progress bar (a string: one with that label).
         """
         require_integer("n_steps", n_steps, 0)
         for name, given, kind in (("writers", writers, Writer), ("updaters", updaters, Updater)):
@@ -200,7 +200,8 @@ class Simulation:
             if missing or not writers:
                 last = self._record(missing, T1Records.empty())
         pending = []  # flips since the last record, written with the next one
-        bar = progress_bar(int(n_steps), progress, unit="step", desc="simulating")
+        bar = progress_bar(int(n_steps), bool(progress), unit="step",
+                           desc=progress if isinstance(progress, str) else "simulating")
         try:
             while self.step < target:
                 for updater in updaters:

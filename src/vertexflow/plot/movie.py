@@ -20,6 +20,10 @@ from ..validation import require_choice, require_integer, require_number
 from .tissue import COLORS, TissueDrawing, cell_values, frame_title
 
 
+#: Largest movie width and height in pixels.
+MAX_SIZE = 4096
+
+
 def write_movie(path, out, fps: float = 20.0, stride: int = 1, color: str = "q",
                 bars: bool = False, size: int = 640, progress: bool = False) -> int:
     """Render every ``stride``-th frame of the trajectory ``path`` into the MP4 ``out``.
@@ -34,7 +38,8 @@ def write_movie(path, out, fps: float = 20.0, stride: int = 1, color: str = "q",
 
     fps = require_number("fps", fps, minimum=0, strict=True)
     stride = require_integer("stride", stride, 1)
-    size = require_integer("size", size, 64)
+    size = require_integer("size", size, 64, MAX_SIZE,
+                           "H.264 encoders take frames up to 4096 pixels wide")
     require_choice("color", color, COLORS)
     size -= size % 2
     out = Path(out)
