@@ -34,6 +34,7 @@ after it: the dynamics is deterministic, so the resumed run recomputes them exac
 from __future__ import annotations
 
 import datetime
+import errno
 import json
 import os
 import time
@@ -110,7 +111,7 @@ def verify(f: h5py.File, path) -> None:
 def _series(group, name, shape, dtype, rows: int | None = None, compress: bool = False):
     """A resizable series of rows of ``shape``, chunked, with fletcher32 checksums."""
     if rows is None:
-        rows = max(1, 4096 // max(1, int(np.prod(shape, dtype=int))))
+        rows = max(1, CHUNK_VALUES // max(1, int(np.prod(shape, dtype=int))))
     extra = {"compression": "lzf", "shuffle": True} if compress else {}
     return group.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape), dtype=dtype,
                                 chunks=(rows, *shape), fletcher32=True, **extra)
@@ -123,6 +124,28 @@ def _append(dataset, rows) -> None:
     n = dataset.shape[0]
     dataset.resize(n + rows.shape[0], axis=0)
     dataset[n:] = rows
+
+
+#: Values per chunk of a series (a small file allocates one chunk of each series).
+CHUNK_VALUES = 512
+#: Free space kept beyond what a flush writes, for HDF5's own metadata (bytes).
+SPACE_MARGIN = 256 * 1024
+
+
+def _new_bytes(dataset, n_rows: int) -> int:
+    """The bytes that appending ``n_rows`` rows to ``dataset`` allocates at most (its new
+    chunks, uncompressed)."""
+    if n_rows == 0:
+        return 0
+    rows = dataset.chunks[0]
+    n = dataset.shape[0]
+    chunks = -(-(n + n_rows) // rows) - -(-n // rows)
+    return chunks * rows * int(np.prod(dataset.chunks[1:], dtype=np.int64)) * dataset.dtype.itemsize
+
+
+def _free_bytes(path) -> int:
+    st = os.statvfs(os.path.dirname(os.path.realpath(path)) or ".")
+    return st.f_bavail * st.f_frsize
 
 
 def _keep_rows(path, group, keep: np.ndarray) -> None:
@@ -172,6 +195,7 @@ class TrajectoryWriter(Writer):
     def __init__(self, file: h5py.File, frame_every: int, path, lock: WriteLock,
                  staged: StagedFile | None = None, kind: str | None = None):
         self._f = file
+        self._closed = False
         self.frame_every = int(frame_every)
         self.path = str(path)
         self.kind = kind
@@ -368,25 +392,62 @@ class TrajectoryWriter(Writer):
             self.flush()
 
     def flush(self) -> None:
-        """Write every buffered record, flip and frame, and flush the file."""
-        if not self._f.id.valid:
+        """Write every buffered record, flip and frame, and flush the file.
+
+        Free space is checked first, since after a failed write HDF5 can leave the file
+        unreadable and crash the process: if not all fits, the records that fit are
+        written and a :class:`TrajectoryError` says what is kept."""
+        if self._closed:
             return
+        n = len(self._buffer)
+        if not self._fits(n):
+            lo, hi = 0, n  # the longest prefix of records that fits
+            while lo < hi:
+                mid = (lo + hi + 1) // 2
+                lo, hi = (mid, hi) if self._fits(mid) else (lo, mid - 1)
+            if lo:
+                self._write(lo)
+            self._fail(OSError(errno.ENOSPC, os.strerror(errno.ENOSPC)))
+        self._write(n)
+
+    def _rows(self, k: int) -> list:
+        """(dataset, rows) to append for the first ``k`` buffered records, their flips
+        and frames (all of the buffer, flips without a record included, if ``k`` is all)."""
+        records = self._buffer[:k]
+        everything = k == len(self._buffer)
+        last = records[-1][0]["step"] if records else -1
+        frames = [fr for fr in self._frame_buffer if everything or fr[0] <= last]
+        flips = T1Records.join([fl for _, fl in records] + (self._t1_buffer if everything else []))
+        rows = [(self._t1[name], getattr(flips, name)) for name in T1Records.FIELDS]
+        if records:
+            rows += [(ds, np.asarray([obs[name] for obs, _ in records]))
+                     for name, ds in self._obs.items()]
+        if frames:
+            rows += [(self._frames[name], np.asarray([fr[j] for fr in frames]))
+                     for j, name in enumerate(FRAME_FIELDS)]
+        return rows
+
+    def _fits(self, k: int) -> bool:
+        need = sum(_new_bytes(ds, len(r)) for ds, r in self._rows(k)) + SPACE_MARGIN
         try:
-            flips = T1Records.join([fl for _, fl in self._buffer] + self._t1_buffer)
-            for name in T1Records.FIELDS:
-                _append(self._t1[name], getattr(flips, name))
-            if self._buffer:
-                for name, dataset in self._obs.items():
-                    _append(dataset, [obs[name] for obs, _ in self._buffer])
-            if self._frame_buffer:
-                for k, name in enumerate(FRAME_FIELDS):
-                    _append(self._frames[name], [fr[k] for fr in self._frame_buffer])
+            return _free_bytes(self._f.filename) >= need
+        except OSError:
+            return True
+
+    def _write(self, k: int) -> None:
+        try:
+            for ds, r in self._rows(k):
+                _append(ds, r)
             self._f.flush()
         except OSError as exc:
             self._fail(exc)
-        if self._buffer:
-            self._stored_step = int(self._buffer[-1][0]["step"])
-        self._buffer, self._t1_buffer, self._frame_buffer = [], [], []
+        if k:
+            self._stored_step = int(self._buffer[k - 1][0]["step"])
+        if k == len(self._buffer):
+            self._buffer, self._t1_buffer, self._frame_buffer = [], [], []
+        else:
+            self._buffer = self._buffer[k:]
+            self._frame_buffer = [fr for fr in self._frame_buffer if fr[0] > self._stored_step]
         self._flushed_at = time.monotonic()
         if self._staged is not None and not self._staged.promoted and self._frames["step"].shape[0]:
             self._staged.promote()
@@ -399,14 +460,15 @@ class TrajectoryWriter(Writer):
         raise TrajectoryError(f"writing {self.path!r} failed ({reason(exc)}); {what}") from None
 
     def _abandon(self) -> None:
-        _close_quietly(self._f)
+        self._closed = True  # the file is never touched again (after a failed write,
+        _close_quietly(self._f)  # HDF5 may crash on it)
         if self._staged is not None:
             self._staged.discard()
         self._lock.release()
 
     def close(self) -> None:
         """Store the end frame, write what is buffered, close the file, release the lock."""
-        if not self._f.id.valid:
+        if self._closed:
             return
         if self._end_frame is not None:
             self._frame_buffer.append(self._end_frame)
