@@ -19,7 +19,7 @@ from . import defaults
 from .analysis import Observables, T1RateCounter
 from .config import RunConfig
 from .dynamics import ActivityRamp, PreparationReport, Simulation, activity_betas, prepare_stress_free
-from .errors import ParameterError
+from .errors import MeshError, ParameterError
 from .io import TrajectoryWriter, check_output, open_trajectory
 from .physics import VertexModel
 from .rheology import RampResult, StepShearResult, ramp_shear, step_shear
@@ -87,6 +87,11 @@ def prepared_tissue(config: RunConfig, log: Log = None, progress: bool = False):
                                      t1_threshold=config.t1_threshold, progress=progress)
         _say(log, report.summary())
     perturb(tissue, config.noise, config.seed)
+    try:
+        tissue.validate()
+    except MeshError:
+        raise ParameterError(f"noise = {config.noise:g} inverts cells of the initial tissue; "
+                             f"use a smaller --noise (default {defaults.NOISE:g})") from None
     return tissue, report
 
 
@@ -117,17 +122,16 @@ def _resumed(path, steps: int | None = None, kind: str | None = None,
     simulation at the last frame with its T1 history.  ``kind`` is the protocol the file
     must hold (None: a plain run); ``overrides`` (run parameters) and
     ``protocol_overrides`` may only repeat the stored values."""
-    with open_trajectory(path) as traj:  # check before anything in the file changes
-        protocol = traj.protocol
-        stored = RunConfig.from_dict(traj.params).to_dict()
-    if protocol.get("kind") != kind:
-        raise ParameterError(
-            f"{str(path)!r} holds {protocol.get('kind') or 'a plain run'}, not "
-            f"{kind or 'a plain run'}: continue it with the command that made it"
-        )
-    refuse_changes(path, stored, overrides)
-    refuse_changes(path, protocol, protocol_overrides, (kind or "run").replace("_", " "))
-    resumed = TrajectoryWriter.resume(path, steps)
+    def check(params: dict, protocol: dict) -> None:  # before anything in the file changes
+        if protocol.get("kind") != kind:
+            raise ParameterError(
+                f"{str(path)!r} holds {protocol.get('kind') or 'a plain run'}, not "
+                f"{kind or 'a plain run'}: continue it with the command that made it"
+            )
+        refuse_changes(path, RunConfig.from_dict(params).to_dict(), overrides)
+        refuse_changes(path, protocol, protocol_overrides, (kind or "run").replace("_", " "))
+
+    resumed = TrajectoryWriter.resume(path, steps, check)
     try:
         config = RunConfig.from_dict(resumed.params)
         counter = T1RateCounter.from_log(resumed.t1.time, resumed.t1.cells,
@@ -138,7 +142,7 @@ def _resumed(path, steps: int | None = None, kind: str | None = None,
     except BaseException:
         resumed.writer.close()
         raise
-    return resumed.writer, sim, config, protocol
+    return resumed.writer, sim, config, resumed.protocol
 
 
 def start_run(config: RunConfig, out, progress: bool = False, overwrite: bool = False,

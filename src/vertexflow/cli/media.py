@@ -88,6 +88,7 @@ def cmd_plot(args) -> int:
     require_integer("--dpi", args.dpi, 10, MAX_DPI, "larger images take gigabytes")
     output = image_path(args.output)
     with open_trajectory(args.path) as traj:
+        traj.verify()  # every checksum, so that damaged bytes anywhere are reported
         if args.observables:
             fig = plot_observables(traj)
         else:

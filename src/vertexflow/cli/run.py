@@ -51,6 +51,7 @@ def cmd_run(args) -> int:
 def info_dict(path) -> dict:
     """The content of ``vertexflow info --json``."""
     with open_trajectory(path) as traj:
+        traj.verify()  # every checksum, so that damaged bytes anywhere are reported
         out = dict(traj.last_observables())
         out.update({"params": traj.params, "model": traj.model.to_dict(), "seed": traj.seed,
                     "vertexflow_version": traj.version, "n_frames": traj.n_frames,

@@ -53,6 +53,12 @@ def reason(exc: OSError) -> str:
     return text[0] if text else type(exc).__name__
 
 
+def writable(path) -> bool:
+    """Whether ``path`` may be written: the process may write it and its mode has a write
+    bit (so that a file or folder made read-only is respected, also by root)."""
+    return os.access(path, os.W_OK) and bool(os.stat(path).st_mode & 0o222)
+
+
 # ---------------------------------------------------------------------- lock
 class WriteLock:
     """An exclusive lock on the trajectory ``path`` for one writer (see the module text)."""
@@ -169,6 +175,9 @@ def unreadable(path, exc: OSError) -> TrajectoryError:
     pid = writer_of(path)
     if pid is not None:
         return busy(path, pid)
+    if _hidden(real_path(path), "resume-copy").exists():
+        return TrajectoryError(f"{str(path)!r} was being restored by an interrupted --resume; "
+                               "run the same --resume again to finish it")
     if not h5py.is_hdf5(path):
         return TrajectoryError(f"{str(path)!r} is not an HDF5 file, so not a vertexflow "
                                "trajectory; check the path")
@@ -205,7 +214,7 @@ def check_output(path, overwrite: bool = False, inputs=(), resumable: bool = Tru
     if not folder.is_dir():
         raise TrajectoryError(f"the folder {str(folder)!r} of --out does not exist; create it "
                               f"first (mkdir -p {folder})")
-    if not os.access(folder, os.W_OK | os.X_OK):
+    if not (writable(folder) and os.access(folder, os.X_OK)):
         raise TrajectoryError(f"the folder {str(folder)!r} is not writable; choose an --out "
                               "in a folder you can write to")
     if not (real.exists() or given.is_symlink()):
@@ -238,7 +247,7 @@ def check_writable(path) -> Path:
         raise TrajectoryError(f"no trajectory file at {str(path)!r} to continue; check --out")
     if real.is_dir():
         raise TrajectoryError(f"--out {str(path)!r} is a folder, not a trajectory file")
-    if not os.access(real, os.W_OK):
+    if not writable(real):
         raise TrajectoryError(f"{str(path)!r} is read-only, so it cannot be continued; make "
                               f"it writable (chmod u+w {real}) or continue a copy")
     return real
@@ -253,6 +262,10 @@ class StagedFile:
         self.real = real
         self.tmp = _hidden(real, f"{os.getpid()}.partial")
         self.promoted = False
+        for stale in real.parent.glob(f".{real.name}.*.partial"):  # left by killed runs
+            pid = stale.name[len(real.name) + 2:-len(".partial")]
+            if pid.isdigit() and not _alive(int(pid)):
+                stale.unlink(missing_ok=True)
 
     def promote(self) -> None:
         os.replace(self.tmp, self.real)
@@ -261,6 +274,16 @@ class StagedFile:
     def discard(self) -> None:
         if not self.promoted:
             self.tmp.unlink(missing_ok=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def reopen_in_place(real: Path) -> h5py.File:

@@ -162,14 +162,15 @@ def _keep_rows(path, group, keep: np.ndarray) -> None:
 @dataclass
 class Resumed:
     """What :meth:`TrajectoryWriter.resume` reopens: the writer, the tissue of the last
-    frame and its step, the stored run parameters (the seed among them) and the T1 flips
-    up to that frame."""
+    frame and its step, the stored run parameters (the seed among them), the T1 flips
+    up to that frame and the stored protocol."""
 
     writer: "TrajectoryWriter"
     tissue: Tissue
     step: int
     params: dict
     t1: T1Records
+    protocol: dict
 
 
 FRAME_FIELDS = ("step", "time", "box", "positions", "halfedges")
@@ -291,14 +292,15 @@ class TrajectoryWriter(Writer):
         return cls(f, frame_every, path, lock, staged, protocol.get("kind"))
 
     @classmethod
-    def resume(cls, path, steps: int | None = None) -> Resumed:
+    def resume(cls, path, steps: int | None = None, check=None) -> Resumed:
         """Reopen ``path`` for appending, in place, to run up to ``steps`` total steps
         (stored in the parameters; default: the stored value).
 
         Every dataset's checksum is checked first.  Returns a :class:`Resumed`: the state
         of the last frame, its step, the stored run parameters and the T1 log up to it.
         Observables and flips recorded after that frame are dropped (the resumed run
-        recomputes them identically), and so is an end frame.
+        recomputes them identically), and so is an end frame.  ``check(params, protocol)``
+        may refuse the stored run (by raising) before anything in the file changes.
         """
         real = check_writable(path)
         lock = WriteLock(real).acquire()
@@ -309,6 +311,8 @@ class TrajectoryWriter(Writer):
             raise
         try:
             verify(f, path)
+            if check is not None:
+                check(json.loads(f.attrs["params"]), json.loads(f.attrs.get("protocol", "{}")))
             frames = f["frames"]
             if frames["step"].shape[0] == 0:
                 raise TrajectoryError(
@@ -350,7 +354,7 @@ class TrajectoryWriter(Writer):
         f.swmr_mode = True
         writer = cls(f, frame_every, path, lock, kind=protocol.get("kind"))
         writer._end_frame = end_frame
-        return Resumed(writer, tissue, step, params, t1)
+        return Resumed(writer, tissue, step, params, t1, protocol)
 
     # ------------------------------------------------------------------ writing
     def series(self, name: str) -> np.ndarray:
