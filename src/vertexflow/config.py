@@ -156,9 +156,12 @@ def load_toml(path) -> dict:
     """The key/value pairs of a TOML run file (flat, or under a ``[run]`` table)."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ParameterError(f"cannot read the config file {str(path)!r}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ParameterError(f"--config {str(path)!r} is not a text file; give a TOML file of "
+                             "run parameters") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

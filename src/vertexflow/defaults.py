@@ -51,6 +51,9 @@ MAX_STEPS = 10**9
 MAX_CELLS = 10**6
 #: Most points of a shear ramp or betas of an activity ramp (one record and frame each).
 MAX_PROTOCOL_POINTS = 10**5
+#: Largest Lees-Edwards strain |gamma_xy| of a box (beyond it the image shifts
+#: strain * Ly lose the precision of the positions).
+MAX_STRAIN = 1000.0
 #: Seeds are stored as 64-bit integers.
 MAX_SEED = 2**63 - 1
 

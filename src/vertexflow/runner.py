@@ -212,10 +212,21 @@ def _protocol_steps(name: str, duration: float, dt: float) -> int:
                            defaults.MAX_STEPS, "the most steps of a run")
 
 
+def _strain(name: str, value: float) -> float:
+    """A strain of at most :data:`~vertexflow.defaults.MAX_STRAIN` in size."""
+    value = require_number(name, value)
+    if abs(value) > defaults.MAX_STRAIN:
+        raise ParameterError(f"{name} = {value:g}; expected at most {defaults.MAX_STRAIN:g} "
+                             "in size (larger Lees-Edwards shifts lose the precision of the "
+                             "positions)")
+    return value
+
+
 def _ramp_points(strain_step: float, max_strain: float) -> int:
     """Points of a shear ramp: max_strain/strain_step, checked."""
     strain_step = require_number("strain_step", strain_step, minimum=0, strict=True)
-    max_strain = require_number("max_strain", max_strain, minimum=0, strict=True)
+    max_strain = require_number("max_strain", _strain("max_strain", max_strain), minimum=0,
+                                strict=True)
     n = round(min(max_strain / strain_step, 2.0**62))
     if n < 1:
         raise ParameterError(f"max_strain = {max_strain:g} is below strain_step = "
@@ -237,7 +248,7 @@ def run_step_shear(source=None, config: RunConfig | None = None,
                    overwrite: bool = False, log: Log = None) -> StepShearResult:
     """:func:`vertexflow.rheology.step_shear` from a file or new parameters; the stress
     time series goes to ``out`` (a trajectory) if given.  Time restarts at 0."""
-    require_number("strain", strain)
+    _strain("strain", strain)
     dt = (config or RunConfig()).dt
     _protocol_steps("relax", relax, dt)
     _protocol_steps("window", window, dt)

@@ -47,6 +47,8 @@ def min_image(dx, dy, box):
         if not abs(dx) < MAX_IMAGES * (box[0] + abs(box[2]) * box[1]):
             return np.nan, np.nan
         dx -= np.floor(dx * box[4]) * box[0]
+        if not abs(dx) < MAX_IMAGES * box[0]:  # too far for float64 to place it
+            return np.nan, np.nan
     half_x = 0.5 * box[0]
     while dx >= half_x:
         dx -= box[0]

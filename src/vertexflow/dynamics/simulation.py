@@ -142,7 +142,13 @@ class Simulation:
         Lees-Edwards strain ``strain``.  Needs a periodic box.
         """
         t = self.tissue
-        new = t.box.with_strain(require_number("strain", strain))
+        strain = require_number("strain", strain)
+        if abs(strain) > defaults.MAX_STRAIN:
+            raise ParameterError(
+                f"strain = {strain:g}; expected |strain| <= {defaults.MAX_STRAIN:g} (larger "
+                "Lees-Edwards shifts lose the precision of the positions)"
+            )
+        new = t.box.with_strain(strain)
         t.positions[:, 0] += (new.strain - t.box.strain) * t.positions[:, 1]
         t.box = new
         new.wrap(t.positions)

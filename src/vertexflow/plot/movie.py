@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .._progress import progress_bar
-from ..errors import ParameterError
+from ..errors import ParameterError, VertexflowError
 from ..io import open_trajectory
 from ..validation import require_choice, require_integer, require_number
 from .tissue import COLORS, TissueDrawing, cell_values, frame_title
@@ -22,6 +22,10 @@ from .tissue import COLORS, TissueDrawing, cell_values, frame_title
 
 #: Largest movie width and height in pixels.
 MAX_SIZE = 4096
+#: Accepted frame rates (frames per second).
+MIN_FPS, MAX_FPS = 0.01, 1000.0
+#: Containers ffmpeg writes H.264 into, by extension.
+CONTAINERS = (".mp4", ".m4v", ".mov", ".mkv")
 
 
 def write_movie(path, out, fps: float = 20.0, stride: int = 1, color: str = "q",
@@ -37,12 +41,18 @@ def write_movie(path, out, fps: float = 20.0, stride: int = 1, color: str = "q",
     from matplotlib.figure import Figure
 
     fps = require_number("fps", fps, minimum=0, strict=True)
+    if not MIN_FPS <= fps <= MAX_FPS:
+        raise ParameterError(f"fps = {fps:g}; expected {MIN_FPS:g} to {MAX_FPS:g} frames per "
+                             "second (what H.264 encoders accept)")
     stride = require_integer("stride", stride, 1)
     size = require_integer("size", size, 64, MAX_SIZE,
                            "H.264 encoders take frames up to 4096 pixels wide")
     require_choice("color", color, COLORS)
     size -= size % 2
     out = Path(out)
+    if out.suffix.lower() not in CONTAINERS:
+        raise ParameterError(f"-o {str(out)!r}: a movie needs one of the extensions "
+                             f"{', '.join(CONTAINERS)} (e.g. run.mp4)")
     if not out.parent.exists():
         raise ParameterError(f"the folder {str(out.parent)!r} does not exist; create it first")
     with open_trajectory(path) as traj:
@@ -61,8 +71,8 @@ def write_movie(path, out, fps: float = 20.0, stride: int = 1, color: str = "q",
         drawing = TissueDrawing(ax, color, traj.model, bars, **limits)
         writer = imageio_ffmpeg.write_frames(str(out), (size, size), fps=fps, quality=7,
                                              macro_block_size=2, ffmpeg_log_level="error")
-        writer.send(None)
         try:
+            writer.send(None)
             # blitting: the static parts (colorbar, box outline) are drawn once; each frame
             # redraws only the artists that change on top of that background
             drawing.update(traj.frame(indices[0]), title=frame_title(traj, indices[0]))
@@ -81,6 +91,12 @@ def write_movie(path, out, fps: float = 20.0, stride: int = 1, color: str = "q",
                 writer.send(np.ascontiguousarray(rgb))
                 bar.update(1)
             bar.close()
+        except (OSError, RuntimeError) as exc:  # ffmpeg stopped (a full disk, a bad path)
+            raise VertexflowError(f"ffmpeg could not write {str(out)!r} ({exc}); check the "
+                                  "folder and its free space") from None
         finally:
-            writer.close()
+            try:
+                writer.close()
+            except (OSError, RuntimeError):
+                pass  # already reported
     return len(indices)
