@@ -61,10 +61,14 @@ def option_table():
 TABLE = option_table()
 
 
-def values_for(action, folder, traj, config):
-    """A strategy of the argument words for ``action``."""
+def values_for(action, folder, traj, config, command=()):
+    """A strategy of the argument words for ``action`` of ``command``.  The input
+    trajectory is offered as --out only where it is an input (shear), since replacing an
+    output with --overwrite is allowed."""
     paths = [str(folder / "new.h5"), str(folder), "/dev/null", str(folder / "no" / "x.h5"),
-             str(traj), str(folder / "img.png"), str(folder / "x.xyz")]
+             str(folder / "img.png"), str(folder / "x.xyz"), str(folder / "in")]
+    if action.dest != "out" or command[:1] == ("shear",):
+        paths.append(str(traj))
     if action.nargs == 0:
         return st.just([])
     if action.dest == "config":
@@ -95,7 +99,8 @@ def command_lines(draw, folder, traj, config):
             argv += [str(traj)] if draw(st.integers(0, 4)) else draw(values_for(action, folder, traj, config))
     chosen = draw(st.lists(st.sampled_from(optional), max_size=4, unique_by=lambda a: a.dest))
     for action in chosen:
-        argv += [action.option_strings[-1], *draw(values_for(action, folder, traj, config))]
+        argv += [action.option_strings[-1],
+                 *draw(values_for(action, folder, traj, config, command))]
     given_dests = {a.dest for a in chosen}
     flags = {o for a in optional for o in a.option_strings}
     # keep accepted calls small and quick unless the fuzzer chose these itself

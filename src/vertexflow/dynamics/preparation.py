@@ -24,6 +24,7 @@ from .. import defaults
 from ..errors import ParameterError
 from ..mesh import compute_geometry
 from ..physics import VertexModel
+from ..validation import require_number
 from .simulation import Simulation
 
 
@@ -106,7 +107,15 @@ def prepare_stress_free(tissue, model: VertexModel, *, dt: float = defaults.DT,
         raise ParameterError("stress-free preparation needs a periodic box (the paper's Sec. I.B)")
     passive = model.passive()
     report = PreparationReport()
-    steps = max(1, int(round(relax_time / dt)))
+    relax_time = require_number("relax_time", relax_time, minimum=0, strict=True)
+    dt = require_number("dt", dt, minimum=0, strict=True)
+    steps = max(1, int(round(min(relax_time / dt, 2.0**62))))
+    if steps > defaults.MAX_STEPS:
+        raise ParameterError(
+            f"dt = {dt:g} makes a round of the stress-free preparation {steps:.3g} steps "
+            f"(relaxation time {relax_time:g}); use a larger --dt (at least "
+            f"{relax_time / defaults.MAX_STEPS:.2g}) or skip the preparation (--no-prepare)"
+        )
     for _ in range(max_rounds):
         factor = traceless_scale_factor(tissue, passive)
         rescale(tissue, factor)
@@ -120,5 +129,7 @@ def prepare_stress_free(tissue, model: VertexModel, *, dt: float = defaults.DT,
             return report
     raise ParameterError(
         f"the stress-free preparation did not reach max |sigma| < {tol} in {max_rounds} rounds "
-        f"(last: {np.abs(report.stress).max():.3g}); raise max_rounds or relax_time"
+        f"(last: {np.abs(report.stress).max():.3g}): the passive tissue does not relax "
+        "to a stress-free state with these parameters; check --kp and --p0, or skip the "
+        "preparation (--no-prepare; from Python: raise max_rounds or relax_time)"
     )

@@ -55,7 +55,8 @@ def hexagonal_shape(n_cells: int) -> tuple[int, int]:
         raise ParameterError(
             f"n_cells = {n_cells} cannot be tiled by a periodic honeycomb in a near-square box "
             f"(it needs nx * ny with nx >= 2, ny even and an aspect ratio within {MAX_ASPECT:g}); try one "
-            f"of {hint}, give shape=(nx, ny), or use the voronoi builder"
+            f"of {hint} (--cells), or use --init voronoi (from Python: hexagonal(shape=(nx, ny)) "
+            "or voronoi)"
         )
     return best
 
