@@ -26,3 +26,4 @@ def test_the_hash_covers_every_kernel_file(tmp_path, monkeypatch):
     assert _kernels.source_hash() == before
     (tmp_path / "forces.py").write_text((tmp_path / "forces.py").read_text() + "\n# edited\n")
     assert _kernels.source_hash() != before
+

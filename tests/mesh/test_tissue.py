@@ -5,6 +5,7 @@ import pytest
 
 import reference as ref
 import vertexflow as vf
+from vertexflow.errors import MeshError
 from vertexflow.mesh import compute_geometry
 
 
@@ -305,3 +306,30 @@ def test_single_cell_area_within_noise():
     assert vf.cell_areas(sq)[0] == pytest.approx(2.5, rel=1e-13)
     with pytest.raises(vf.ParameterError):
         vf.single_cell(n_sides=2)
+
+
+# --------------------------------------------------------------------------- issue 9, defect 13
+def test_public_functions_check_the_arrays_before_a_kernel_runs():
+    t = vf.hexagonal(100, seed=1)
+    model = vf.VertexModel()
+    short = t.copy()
+    short.positions = short.positions[:-5].copy()
+    with pytest.raises(MeshError, match="he_src holds indices outside"):
+        model.forces(short)
+    scrambled = t.copy()
+    scrambled.he_next = np.random.default_rng(0).permutation(scrambled.he_next)
+    with pytest.raises(MeshError, match="next does not start"):
+        model.forces(scrambled)
+    floats = t.copy()
+    floats.positions = floats.positions.astype(np.float32)
+    with pytest.raises(MeshError, match="expected a C-contiguous float64"):
+        vf.cell_areas(floats)
+    with pytest.raises(MeshError, match="the geometry holds"):
+        model.forces(t, vf.compute_geometry(vf.hexagonal(36, seed=1)))
+
+
+def test_from_arrays_refuses_float_indices_and_self_intersecting_cells():
+    with pytest.raises(MeshError, match="vertex index 2.7; expected integers"):
+        vf.from_arrays([[0, 0], [1, 0], [0, 1]], [[0, 1, 2.7]])
+    with pytest.raises(MeshError, match="intersects itself"):
+        vf.from_arrays([[0, 0], [2, 0], [2, 2], [1, -1], [0, 2]], [[0, 1, 2, 3, 4]])

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._kernels.geometry import _polygons_kernel, geometry_kernel
+from ..errors import MeshError
 from ..validation import lookup
 
 #: Names of the shape tensors and the integer codes the kernels use.
@@ -57,8 +58,20 @@ class Geometry:
                    np.zeros((n_cells, 2)))
 
 
+def check_geometry(tissue, geom: Geometry) -> None:
+    """:meth:`Tissue.check_arrays`, and ``geom`` sized for ``tissue``."""
+    tissue.check_arrays()
+    if geom.area.shape != (tissue.n_cells,) or geom.edge_vec.shape != (tissue.n_half_edges, 2):
+        raise MeshError(f"the geometry holds {geom.area.shape[0]} cells and "
+                        f"{geom.edge_vec.shape[0]} half-edges but the tissue {tissue.n_cells} "
+                        f"and {tissue.n_half_edges}; compute it for this tissue")
+
+
 def fill_geometry(tissue, geom: Geometry, shape_code: int) -> int:
-    """Run :func:`geometry_kernel` on ``tissue`` into ``geom``; return the bad cell or -1."""
+    """Run :func:`geometry_kernel` on ``tissue`` into ``geom``; return the bad cell or -1.
+    The tissue's arrays and ``geom``'s shapes are checked first (so that no kernel reads
+    out of bounds)."""
+    check_geometry(tissue, geom)
     return geometry_kernel(
         tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_next, tissue.he_twin,
         tissue.cell_he, tissue.edges, tissue.box.vector, shape_code, True, geom.edge_vec,

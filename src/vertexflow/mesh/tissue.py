@@ -15,13 +15,14 @@ frame); :meth:`Tissue.validate` names the first broken invariant.
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import MeshError
 from .box import Box
-from .geometry import compute_geometry
+from .geometry import cell_polygons, compute_geometry
 
 NO_CELL = -1
 
@@ -77,7 +78,7 @@ class Tissue:
         if positions.ndim != 2 or positions.shape[1] != 2:
             raise MeshError(f"positions.shape = {positions.shape}; expected (n_verts, 2)")
         n_verts = positions.shape[0]
-        cells = [list(map(int, c)) for c in cells]
+        cells = [_indices(c, k) for k, c in enumerate(cells)]
         if not cells:
             raise MeshError("no cells given; expected at least one cell (a list of vertex indices)")
         src, cell_of, nxt, prv = [], [], [], []
@@ -216,18 +217,20 @@ class Tissue:
         return np.bincount(self.he_src, minlength=self.n_verts)
 
     # ------------------------------------------------------------------ checks
-    def validate(self) -> None:
-        """Check every mesh invariant; raise :class:`MeshError` naming the first that fails.
-
-        Checked: array shapes and index ranges; twins (``twin[twin[h]] == h``, reversed
-        ends); ``next``/``prev`` consistency and ``tgt[h] == src[next[h]]``; every cell's
-        boundary is one closed cycle of at least 3 half-edges; no edge without a cell on
-        either side; counterclockwise orientation (positive signed area of every cell);
-        edges shorter than half the box (so minimum images are unambiguous); the Euler
-        characteristic V - E + F (0 on the torus, 1 for a free sheet); in a periodic box,
-        cell areas summing to the box area; finite positions.
-        """
+    def check_arrays(self) -> None:
+        """The cheap checks that must pass before any kernel reads the arrays (O(n), done
+        by every public function that computes on a tissue): shapes, dtypes (float64
+        positions, int64 indices, C order), finite positions, index ranges, and the
+        twin and next links (``twin[twin[h]] == h``, ``src[next[h]] == tgt[h]``).  A
+        :class:`MeshError` names the first that fails; :meth:`validate` checks the rest."""
         n_h, n_v, n_c = self.n_half_edges, self.n_verts, self.n_cells
+        for name in _ARRAYS:
+            arr = getattr(self, name)
+            kind, dtype = ("f", np.float64) if name == "positions" else ("i", np.int64)
+            if not isinstance(arr, np.ndarray) or arr.dtype != dtype or not arr.flags.c_contiguous:
+                raise MeshError(f"{name} is {type(arr).__name__} of dtype "
+                                f"{getattr(arr, 'dtype', None)}; expected a C-contiguous "
+                                f"{np.dtype(dtype).name} numpy array")
         for name in _ARRAYS[1:]:
             arr = getattr(self, name)
             expected = n_c if name == "cell_he" else n_h
@@ -235,6 +238,8 @@ class Tissue:
                 raise MeshError(f"{name}.shape = {arr.shape}; expected ({expected},)")
         if self.positions.ndim != 2 or self.positions.shape[1] != 2:
             raise MeshError(f"positions.shape = {self.positions.shape}; expected (n_verts, 2)")
+        if n_h % 2:
+            raise MeshError(f"{n_h} half-edges; expected an even number (twins)")
         if not np.all(np.isfinite(self.positions)):
             bad = int(np.flatnonzero(~np.isfinite(self.positions).all(axis=1))[0])
             raise MeshError(f"vertex {bad} has a non-finite position {self.positions[bad]}")
@@ -248,14 +253,32 @@ class Tissue:
             raise MeshError(f"he_cell holds values outside -1..{n_c - 1}")
         h = np.arange(n_h)
         _first_failure("twin of twin is not the half-edge itself", self.he_twin[self.he_twin] != h)
-        _first_failure("a half-edge is its own twin", self.he_twin == h)
-        _first_failure("twin does not run backwards (src[twin] != tgt)",
-                       self.he_src[self.he_twin] != self.he_tgt)
         _first_failure("next does not start where the half-edge ends (src[next] != tgt)",
                        self.he_src[self.he_next] != self.he_tgt)
         _first_failure("prev[next[h]] != h", self.he_prev[self.he_next] != h)
         _first_failure("next leaves the cell (cell[next] != cell)",
                        self.he_cell[self.he_next] != self.he_cell)
+        edges = self.edges
+        if edges.shape != (n_h // 2,) or np.any(self.he_twin[edges] < edges):
+            raise MeshError("the edge list does not match the twins (rebuild the tissue)")
+
+    def validate(self) -> None:
+        """Check every mesh invariant; raise :class:`MeshError` naming the first that fails.
+
+        Checked: everything :meth:`check_arrays` checks; twins (``twin[twin[h]] == h``, reversed
+        ends); ``next``/``prev`` consistency and ``tgt[h] == src[next[h]]``; every cell's
+        boundary is one closed cycle of at least 3 half-edges; no edge without a cell on
+        either side; counterclockwise orientation (positive signed area of every cell);
+        edges shorter than half the box (so minimum images are unambiguous); the Euler
+        characteristic V - E + F (0 on the torus, 1 for a free sheet); in a periodic box,
+        cell areas summing to the box area; finite positions.
+        """
+        self.check_arrays()
+        n_h, n_v, n_c = self.n_half_edges, self.n_verts, self.n_cells
+        h = np.arange(n_h)
+        _first_failure("a half-edge is its own twin", self.he_twin == h)
+        _first_failure("twin does not run backwards (src[twin] != tgt)",
+                       self.he_src[self.he_twin] != self.he_tgt)
         _first_failure("an edge has no cell on either side",
                        (self.he_cell == NO_CELL) & (self.he_cell[self.he_twin] == NO_CELL))
         _first_failure("a half-edge joins a vertex to itself", self.he_src == self.he_tgt)
@@ -308,6 +331,47 @@ class Tissue:
 
 
 _ARRAYS = ("positions", "he_src", "he_tgt", "he_cell", "he_next", "he_prev", "he_twin", "cell_he")
+
+
+def _indices(cell, k: int) -> list[int]:
+    """The vertex indices of cell ``k``, refusing anything but integers (no truncation)."""
+    out = []
+    for v in cell:
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral):
+            raise MeshError(f"cell {k} has the vertex index {v!r}; expected integers")
+        out.append(int(v))
+    return out
+
+
+def check_simple(tissue) -> None:
+    """Refuse a self-intersecting cell of ``tissue`` (:class:`MeshError`): two edges of one
+    polygon that are not neighbours
+    cross properly (touching, as collapsed edges do, is allowed; vectorized over the cells
+    of each number of sides).  For tissues from outside (:func:`vertexflow.from_arrays`);
+    the vertex noise of the builders may fold a cell with a very short edge."""
+    polygons = cell_polygons(tissue)
+    sides = polygons.sides
+    for k in np.unique(sides):
+        if k < 4:
+            continue
+        cells = np.flatnonzero(sides == k)
+        pts = polygons.points[polygons.offsets[cells][:, None] + np.arange(k)]  # (n, k, 2)
+        a, b = pts, np.roll(pts, -1, axis=1)  # edge j runs from a[:, j] to b[:, j]
+        i, j = np.triu_indices(k, 2)
+        keep = ~((i == 0) & (j == k - 1))  # the first and last edges are neighbours
+        i, j = i[keep], j[keep]
+
+        def side(p, q, r):  # sign of the turn p -> q -> r
+            return np.sign((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1])
+                           - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))
+
+        p1, p2, q1, q2 = a[:, i], b[:, i], a[:, j], b[:, j]
+        cross = ((side(p1, p2, q1) * side(p1, p2, q2) < 0)
+                 & (side(q1, q2, p1) * side(q1, q2, p2) < 0))
+        if np.any(cross):
+            bad = int(cells[np.flatnonzero(cross.any(axis=1))[0]])
+            raise MeshError(f"cell {bad} intersects itself (two of its edges cross); give its "
+                            "vertices in order around the cell")
 
 
 def _check_range(name: str, arr: np.ndarray, n: int) -> None:

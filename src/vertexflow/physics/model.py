@@ -19,6 +19,7 @@ import numpy as np
 from .. import defaults
 from .._kernels.forces import distribute_forces, energy_kernel, model_cell_coefficients
 from ..mesh import SHAPE_TENSORS, Geometry, compute_geometry, shape_tensor_code
+from ..mesh.geometry import check_geometry
 from ..validation import require_number
 from .stress import cell_stress, tissue_stress
 
@@ -119,6 +120,7 @@ class VertexModel:
 
 
 def _model_forces(tissue, params: np.ndarray, geom: Geometry) -> np.ndarray:
+    check_geometry(tissue, geom)  # a geometry given by the caller may not fit
     area_stress = np.empty((tissue.n_cells, 3))
     tension = np.empty(tissue.n_cells)
     model_cell_coefficients(geom.area, geom.perimeter, geom.q_active, params, area_stress, tension)

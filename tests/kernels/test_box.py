@@ -1,0 +1,36 @@
+"""The minimum image in constant time (issue 9, defect 11): far points never loop."""
+
+import time
+
+import numpy as np
+import pytest
+
+import vertexflow as vf
+from vertexflow._kernels import box as kbox
+from vertexflow.mesh import Box
+
+
+def test_min_image_is_constant_time_and_far_points_are_nan_in_the_kernels():
+    box = Box.periodic_box(10.0, 8.0, strain=0.3)
+    rows = [(1e12, 3.0), (3.0, 1e12), (1e300, 1e300), (np.inf, 0.0), (0.2, -0.1), (14.0, 5.0)]
+    start = time.monotonic()
+    out = np.array([kbox.min_image(dx, dy, box.vector) for dx, dy in rows])
+    assert time.monotonic() - start < 5
+    assert np.all(np.isnan(out[:4]))
+    np.testing.assert_allclose(out[4], (0.2, -0.1))
+    np.testing.assert_allclose(out[5], (14.0 - 0.3 * 8.0 - 10.0, -3.0))
+
+
+def test_box_displacement_reduces_any_finite_vector():
+    box = Box.periodic_box(10.0, 8.0, strain=0.3)
+    d = box.displacement(np.zeros((3, 2)), np.array([[1e12, 3.0], [3.0, 1e12], [-41.2, 17.9]]))
+    assert np.all(np.abs(d) <= [5.0, 4.0])
+
+
+def test_a_vertex_sent_far_away_stops_the_run_as_a_blow_up():
+    sim = vf.Simulation(vf.hexagonal(100, seed=1), vf.VertexModel())
+    sim.tissue.positions[7] = 1e12
+    start = time.monotonic()
+    with pytest.raises(vf.SimulationError, match="blew up at step 0"):
+        sim.run(10)
+    assert time.monotonic() - start < 5
