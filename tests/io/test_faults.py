@@ -26,6 +26,8 @@ from vertexflow.runner import resume_run, start_run
 
 from conftest import assert_same_trajectory, run_cli
 
+pytestmark = pytest.mark.slow
+
 SMALL = ["--cells", "100", "--seed", "5", "--quiet"]
 
 
