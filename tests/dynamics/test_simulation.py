@@ -164,3 +164,17 @@ def test_run_refuses_what_is_not_a_writer_or_updater():
         sim.run(10, writers=[object()])
     with pytest.raises(vf.ParameterError, match="expected Updater objects"):
         sim.run(10, updaters=[object()])
+
+
+def test_short_kernel_chunks_for_ctrl_c_change_no_bit(monkeypatch):
+    """The kernel returns to Python every CHUNK_VERTEX_STEPS vertex updates (issue 9,
+    defect 11); the result is bitwise that of one long call."""
+    from vertexflow.dynamics import simulation
+
+    def final(chunk):
+        monkeypatch.setattr(simulation, "CHUNK_VERTEX_STEPS", chunk)
+        sim = Simulation(vf.voronoi(100, seed=2), vf.VertexModel(beta=0.45), record_every=500)
+        sim.run(1000, strain_rate=0.01)
+        return sim.tissue.positions.copy()
+
+    assert np.array_equal(final(10**12), final(1000))

@@ -24,11 +24,11 @@ from .triggers import Updater, Writer
 
 #: Flip-log capacity of one :func:`~vertexflow._kernels.integrate.advance` call.
 LOG_CAPACITY = 4096
-#: The kernel returns to Python at least at every multiple of this many steps (besides
-#: the record steps), so that Ctrl-C is handled within a fraction of a second.  The
-#: chunk ends are multiples of it, so a resumed run cuts its steps where the
-#: uninterrupted run does (and the default record interval, 100, is one of them).
-CHUNK_STEPS = 100
+#: The kernel returns to Python after at most this many vertex updates (steps times
+#: vertices; about 0.1 s), so that Ctrl-C is handled within a fraction of a second.
+#: These extra returns change nothing: positions are wrapped into the box only where
+#: the run would have stopped anyway (records, updaters, the end, a full flip log).
+CHUNK_VERTEX_STEPS = 2_000_000
 
 
 class Simulation:
@@ -213,9 +213,9 @@ class Simulation:
                 for updater in updaters:
                     if updater.trigger(self.step):
                         updater.update(self)
-                stop = min(target, (self.step // self.record_every + 1) * self.record_every,
-                           (self.step // CHUNK_STEPS + 1) * CHUNK_STEPS,
-                           *(u.trigger.next_step(self.step + 1) for u in updaters))
+                natural = min(target, (self.step // self.record_every + 1) * self.record_every,
+                              *(u.trigger.next_step(self.step + 1) for u in updaters))
+                stop = min(natural, self.step + max(1, CHUNK_VERTEX_STEPS // t.n_verts))
                 g = self._geom
                 done, status, cell, n_logged = integrate.advance(
                     t.positions, t.he_src, t.he_tgt, t.he_cell, t.he_next, t.he_prev, t.he_twin,
@@ -229,7 +229,8 @@ class Simulation:
                 self.step += done
                 if strain_step:
                     t.box = Box.from_vector(box)
-                t.box.wrap(t.positions)
+                if self.step == natural or status != integrate.OK:
+                    t.box.wrap(t.positions)
                 pending.append(self._drain(n_logged))
                 bar.update(done)
                 if status == integrate.BAD_CELL:
