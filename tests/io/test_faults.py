@@ -160,8 +160,13 @@ def test_ctrl_c_keeps_the_file_and_says_how_to_continue(tmp_path):
 
 
 def test_ctrl_c_before_any_file_does_not_offer_resume(tmp_path):
-    proc = vertexflow("run", "--out", tmp_path / "x.h5", "--cells", "10000", "--quiet")
-    time.sleep(1.5)  # importing, building or preparing
+    argv = ["run", "--out", str(tmp_path / "x.h5"), "--cells", "10000", "--quiet"]
+    proc = subprocess.Popen(  # says when vertexflow is imported, then runs the command
+        [sys.executable, "-c", "import sys, vertexflow.cli as c; print('ready', flush=True); "
+         f"sys.exit(c.main({argv!r}))"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True)
+    assert proc.stdout.readline().strip() == "ready"
+    time.sleep(0.5)  # building or preparing the tissue
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and "Traceback" not in err and "--resume" not in err
