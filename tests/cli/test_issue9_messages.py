@@ -3,7 +3,6 @@
 
 import json
 
-import numpy as np
 import pytest
 
 import vertexflow as vf
@@ -81,6 +80,7 @@ def test_resume_of_a_protocol_refuses_changed_options(tmp_path, capsys, ramp_fil
     code, _, err = run_cli(capsys, "activity-ramp", "--out", ramp_file, "--resume",
                            "--beta-end", "0.4", "--quiet")
     assert code == 2 and "beta_end = 0.13" in err and "drop --beta-end" in err
+    assert "damaged" not in err
     code, _, err = run_cli(capsys, "activity-ramp", "--out", ramp_file, "--resume",
                            "--beta-end", "0.13", "--quiet")
     assert code == 0, err
@@ -89,7 +89,9 @@ def test_resume_of_a_protocol_refuses_changed_options(tmp_path, capsys, ramp_fil
                  "--relax", "1", *SMALL]) == 0
     code, _, err = run_cli(capsys, "shear", "ramp", "--out", path, "--resume",
                            "--max-strain", "0.5", "--quiet")
-    assert code == 2 and "max_strain = 0.02" in err
+    assert code == 2 and "max_strain = 0.02" in err and "damaged" not in err
+    code, _, err = run_cli(capsys, "run", "--out", path, "--resume", "--quiet")
+    assert code == 2 and "holds shear_ramp, not a plain run" in err and "damaged" not in err
 
 
 def test_run_returns_the_observables_of_the_final_state():

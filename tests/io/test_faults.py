@@ -14,13 +14,12 @@ import time
 from pathlib import Path
 
 import h5py
-import numpy as np
 import pytest
 
 from vertexflow.cli import main
 from vertexflow.config import RunConfig
 from vertexflow.errors import TrajectoryError
-from vertexflow.io import TrajectoryWriter, open_trajectory
+from vertexflow.io import open_trajectory
 from vertexflow.io.files import WriteLock
 from vertexflow.runner import resume_run, start_run
 

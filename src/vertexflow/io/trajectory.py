@@ -46,7 +46,8 @@ import numpy as np
 from .._version import __version__
 from ..analysis import OBSERVABLES, Observables
 from ..dynamics import Writer
-from ..errors import FrameIndexError, Interrupted, ParameterError, TrajectoryError
+from ..errors import (FrameIndexError, Interrupted, ParameterError, TrajectoryError,
+                      VertexflowError)
 from ..mesh import Box, Tissue
 from ..physics import T1Records, VertexModel
 from ..validation import require_integer
@@ -343,6 +344,10 @@ class TrajectoryWriter(Writer):
             _keep_rows(path, f["observables"], (obs_steps < step) | ((obs_steps == step) & on_grid))
             _keep_rows(path, f["t1"], f["t1/step"][...] < step)
             t1 = T1Records(*(f["t1"][name][...] for name in T1Records.FIELDS))
+        except VertexflowError:
+            _close_quietly(f)
+            lock.release()
+            raise
         except (KeyError, ValueError, TypeError) as exc:
             _close_quietly(f)
             lock.release()
