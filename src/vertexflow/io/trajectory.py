@@ -103,8 +103,14 @@ def verify(f: h5py.File, path) -> None:
     names = []
     f.visititems(lambda name, obj: names.append(name) if isinstance(obj, h5py.Dataset) else None)
     for name in names:
+        ds = f[name]
         try:
-            f[name][()]
+            if ds.ndim == 0:
+                ds[()]
+                continue
+            rows = max(1, (16 << 20) // max(1, ds.dtype.itemsize * int(np.prod(ds.shape[1:]))))
+            for start in range(0, ds.shape[0], rows):  # 16 MB at a time
+                ds[start:start + rows]
         except (OSError, RuntimeError, KeyError) as exc:
             raise damaged(path, "/" + name, exc) from None
 
