@@ -13,7 +13,7 @@ from numba import njit
 
 
 #: Displacements longer than this many box lengths are not between neighbours of a tissue
-#: kept in its box (positions are wrapped at least every few steps): :func:`min_image`
+#: kept in its box (the run loop wraps the positions between kernel calls): :func:`min_image`
 #: returns NaN for them, which stops a run as a blow-up (a cell with a NaN area).
 MAX_IMAGES = 4.0
 
