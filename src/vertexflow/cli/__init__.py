@@ -9,6 +9,7 @@ prints.  Errors print one line naming the problem and the fix and exit with 2.
 
 from __future__ import annotations
 
+import re
 import shlex
 import sys
 
@@ -46,7 +47,9 @@ def main(argv=None) -> int:
         print(f"\nvertexflow: {exc}{continuation(exc)}", file=sys.stderr)
         return 130
     except VertexflowError as exc:
-        print(f"vertexflow: error: {exc}", file=sys.stderr)
+        command = args.command + (f" {args.protocol}" if args.command == "shear" else "")
+        print(f"vertexflow: error: {as_option(str(exc), parser.subcommands[command])}",
+              file=sys.stderr)
         return 2
     except BrokenPipeError:  # e.g. `vertexflow info --json run.h5 | head`
         sys.stderr.close()
@@ -63,6 +66,17 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("\nvertexflow: interrupted", file=sys.stderr)
         return 130
+
+
+def as_option(message: str, parser) -> str:
+    """``message`` with a leading parameter name (``strain_step = 0``) spelt as the
+    command's option (``--strain-step = 0``), so that the user sees what to change."""
+    match = re.match(r"(\w+) = ", message)
+    if match:
+        flags = {a.dest: a.option_strings[-1] for a in parser._actions if a.option_strings}
+        if match.group(1) in flags:
+            return flags[match.group(1)] + message[len(match.group(1)):]
+    return message
 
 
 #: How an interrupted trajectory of each protocol is continued.
