@@ -123,13 +123,24 @@ class _MovingMeshWriter(meshio.xdmf.TimeSeriesWriter):
     meshio 5.3.5 writes one mesh that all steps share (``xi:include``) and creates the
     ``.h5`` file in the working directory.  Here every step is a ``Uniform`` grid of
     the temporal collection with its own Geometry and Topology, and the ``.h5`` lies
-    next to the ``.xdmf`` (the ``.xdmf`` names it relative to itself).
+    next to the ``.xdmf`` (the ``.xdmf`` names it relative to itself), its arrays
+    compressed.
     """
 
     def __enter__(self):
         self.h5_filename = str(self.filename.with_suffix(".h5"))
         self.h5_file = h5py.File(self.h5_filename, "w")
         return self
+
+    def numpy_to_xml_string(self, data):
+        """Every array goes to the ``.h5`` compressed (gzip, which every HDF5 reader and
+        ParaView decode): triangulated cells repeat much, so this sidecar is otherwise
+        larger than the trajectory."""
+        name = f"data{self.data_counter}"
+        self.data_counter += 1
+        self.h5_file.create_dataset(name, data=data, compression="gzip", compression_opts=4,
+                                    shuffle=True)
+        return os.path.basename(self.h5_filename) + ":/" + name
 
     def write_step(self, name: str, time: float, points, cells, point_data, cell_data):
         grid = ET.SubElement(self.collection, "Grid", Name=name, GridType="Uniform")
