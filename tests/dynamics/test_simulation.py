@@ -47,9 +47,9 @@ def test_records_at_multiples_of_record_every():
     sink = Collect()
     sim = Simulation(vf.hexagonal(100, seed=1), vf.VertexModel(beta=0.0), record_every=30)
     sim.run(100, writers=[sink])
-    assert sink.steps == [0, 30, 60, 90]
+    assert sink.steps == [0, 30, 60, 90, 100]  # and the final state (issue 9, defect 6)
     sim.run(20, writers=[sink])  # 100 -> 120
-    assert sink.steps == [0, 30, 60, 90, 120]
+    assert sink.steps == [0, 30, 60, 90, 100, 120]
     assert sim.step == 120 and sim.time == pytest.approx(1.2)
 
 
@@ -164,3 +164,17 @@ def test_run_refuses_what_is_not_a_writer_or_updater():
         sim.run(10, writers=[object()])
     with pytest.raises(vf.ParameterError, match="expected Updater objects"):
         sim.run(10, updaters=[object()])
+
+
+def test_short_kernel_chunks_for_ctrl_c_change_no_bit(monkeypatch):
+    """The kernel returns to Python every CHUNK_VERTEX_STEPS vertex updates (issue 9,
+    defect 11); the result is bitwise that of one long call."""
+    from vertexflow.dynamics import simulation
+
+    def final(chunk):
+        monkeypatch.setattr(simulation, "CHUNK_VERTEX_STEPS", chunk)
+        sim = Simulation(vf.voronoi(100, seed=2), vf.VertexModel(beta=0.45), record_every=500)
+        sim.run(1000, strain_rate=0.01)
+        return sim.tissue.positions.copy()
+
+    assert np.array_equal(final(10**12), final(1000))
