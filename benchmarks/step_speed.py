@@ -1,63 +1,316 @@
-"""Microseconds per time step of vertexflow at N = 100, 1000 and 10000 cells.
+"""Cost of a vertexflow time step against a naive yardstick kernel timed in the same process.
 
-A step is the full time step of a run: geometry, T1 check and flips, forces and the
-explicit Euler update; observables (q, psi6, Z, k_T1, energy, stress, ...) are measured
-every 100 steps as in a default run, and their cost is included.  Compilation is done
-before timing (and cached on disk by numba, so a second run starts at once).
+A step is the full time step of a run: geometry, T1 check and flips (default rule,
+``lengthening``), forces and the explicit Euler update, with the observables measured
+every 100 steps as in a default run.  For every size N and activity beta the benchmark
+prints, in one run:
+
+* ``us/step``: the best of ``--repeats`` timed chunks, after a warm-up;
+* ``flips`` per step and ``short``, the number of edges below Delta_T1 (the candidates the
+  T1 rule tests at every step);
+* ``yard``: microseconds per step of a naive numba kernel written here (passive area and
+  perimeter forces by two walks over every cell, minimum images by ``round``, Euler; no
+  T1, no observables), timed interleaved with the step on a tissue of the same size, and
+  ``ratio`` = step / yard.  Shared machines vary by up to 2x from minute to minute, so
+  only such ratios are stable;
+* ``cell/1e3``: the step ratio per cell relative to N = 1000 at the same beta
+  (memory locality);
+* ``writer``: the step with a :class:`~vertexflow.TrajectoryWriter` attached, as a
+  default command-line run writes (records every 100 steps, frames every 1000), at
+  N = 1000;
+* ``2 thr``: the speed-up of the step on two threads over one (N >= 10^4).
+
+Then the start-up: ``import vertexflow``, a cold start (empty numba cache: import, a
+100-cell tissue prepared stress-free and 100 steps) and the same warm, each in a fresh
+interpreter; and the peak memory per cell of a 10^5-cell run above the interpreter with
+vertexflow loaded.
+
+Steady state.  At beta = 0.3 the honeycomb (seed 1, noise 0.01) takes about 6 * 10^4
+steps (t = 600) to reach the rhombile regime's steady number of collapsed edges (about
+600 of 3000 at N = 1000); at 0.45, about 10^4.  N = 100 and 1000 are therefore warmed
+up for ``--warmup`` steps; the larger tissues are periodic tilings (5 x 2 and 10 x 10)
+of the warmed-up 1000-cell tissue, so they start in the same state per cell.
+``--states DIR`` keeps the warmed-up tissues (pickles) for the next run.
 
 Usage::
 
-    python benchmarks/step_speed.py [--steps-per-cell-count 20000] [--beta 0.3]
-
-The tissue is a hexagonal one prepared stress-free and run at beta = 0.3 (rhombile
-regime, T1s happen), timed on a single core (NUMBA_NUM_THREADS=1).
+    python benchmarks/step_speed.py                 # N = 100, 1e3, 1e4; ~3 minutes
+    python benchmarks/step_speed.py --large         # adds N = 1e5
+    python benchmarks/step_speed.py --states /tmp/vf-states --no-startup
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import pickle
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
-os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+os.environ.setdefault("NUMBA_NUM_THREADS", str(min(2, os.cpu_count() or 1)))
 
+import numba  # noqa: E402
 import numpy as np  # noqa: E402
+from numba import njit  # noqa: E402
 
 import vertexflow as vf  # noqa: E402
+from vertexflow.defaults import frame_every_for  # noqa: E402
 from vertexflow.dynamics import Simulation, prepare_stress_free  # noqa: E402
 
+#: Tilings of the 1000-cell tissue that give the larger sizes.
+TILINGS = {10_000: (5, 2), 100_000: (10, 10)}
 
-def time_steps(n_cells: int, steps: int, beta: float, repeats: int = 3) -> tuple[float, int]:
-    """Best wall time per step (microseconds) over ``repeats`` runs of ``steps`` steps."""
-    tissue = vf.hexagonal(n_cells, seed=1)
+
+@njit(cache=True, error_model="numpy")
+def yardstick(positions, he_src, he_tgt, he_next, cell_he, lx, ly, K_A, A0, K_P, P0, dt,
+              n_steps, forces):
+    """``n_steps`` explicit Euler steps of the passive vertex model, written plainly:
+    per cell, one walk for A and P and one for the forces
+    ``-K_A (A - A0) dA/dr - K_P (P - P0) dP/dr``."""
+    for _ in range(n_steps):
+        forces[:, :] = 0.0
+        for c in range(cell_he.shape[0]):
+            area = 0.0
+            perimeter = 0.0
+            x = 0.0
+            y = 0.0
+            h = cell_he[c]
+            while True:
+                dx = positions[he_tgt[h], 0] - positions[he_src[h], 0]
+                dy = positions[he_tgt[h], 1] - positions[he_src[h], 1]
+                dx -= lx * np.round(dx / lx)
+                dy -= ly * np.round(dy / ly)
+                area += 0.5 * (x * (y + dy) - (x + dx) * y)
+                perimeter += np.sqrt(dx * dx + dy * dy)
+                x += dx
+                y += dy
+                h = he_next[h]
+                if h == cell_he[c]:
+                    break
+            pressure = K_A * (area - A0)
+            tension = K_P * (perimeter - P0)
+            h = cell_he[c]
+            while True:
+                i = he_src[h]
+                j = he_tgt[h]
+                dx = positions[j, 0] - positions[i, 0]
+                dy = positions[j, 1] - positions[i, 1]
+                dx -= lx * np.round(dx / lx)
+                dy -= ly * np.round(dy / ly)
+                inv = 1.0 / np.sqrt(dx * dx + dy * dy)
+                # dA/dr_i and dA/dr_j each get perp(e)/2, dP/dr_i -t and dP/dr_j +t
+                ax = -0.5 * pressure * dy
+                ay = 0.5 * pressure * dx
+                forces[i, 0] += ax + tension * dx * inv
+                forces[i, 1] += ay + tension * dy * inv
+                forces[j, 0] += ax - tension * dx * inv
+                forces[j, 1] += ay - tension * dy * inv
+                h = he_next[h]
+                if h == cell_he[c]:
+                    break
+        for v in range(positions.shape[0]):
+            positions[v, 0] += dt * forces[v, 0]
+            positions[v, 1] += dt * forces[v, 1]
+
+
+def tile(tissue: vf.Tissue, kx: int, ky: int) -> vf.Tissue:
+    """The periodic ``kx`` x ``ky`` tiling of ``tissue`` (an unsheared periodic box)."""
+    box = tissue.box
+    lx, ly = box.Lx, box.Ly
+    n_v = tissue.n_verts
+    geom = vf.compute_geometry(tissue)
+    polygons = []  # per cell: base vertices and their image shifts from the cell's first vertex
+    for c in range(tissue.n_cells):
+        h0 = h = int(tissue.cell_he[c])
+        verts, shifts = [], []
+        x = tissue.positions[tissue.he_src[h0]].copy()
+        while True:
+            v = int(tissue.he_src[h])
+            verts.append(v)
+            shifts.append(np.rint((x - tissue.positions[v]) / (lx, ly)).astype(int))
+            x = x + geom.edge_vec[h]
+            h = int(tissue.he_next[h])
+            if h == h0:
+                break
+        polygons.append((verts, shifts))
+    positions = np.concatenate([tissue.positions + (i * lx, j * ly)
+                                for j in range(ky) for i in range(kx)])
+    cells = []
+    for j in range(ky):
+        for i in range(kx):
+            for verts, shifts in polygons:
+                cells.append([v + n_v * (((j + s[1]) % ky) * kx + (i + s[0]) % kx)
+                              for v, s in zip(verts, shifts)])
+    return vf.Tissue.from_polygons(positions, cells, vf.Box.periodic_box(kx * lx, ky * ly))
+
+
+def warmed(n: int, beta: float, steps: int, states: Path | None) -> tuple[vf.Tissue, vf.VertexModel]:
+    """The tissue of ``n`` cells at ``beta`` after ``steps`` warm-up steps (see the module
+    docstring), loaded from ``states`` when it holds it."""
     model = vf.VertexModel(beta=beta)
-    prepare_stress_free(tissue, model)
-    sim = Simulation(tissue, model, record_every=100)
-    sim.run(200)  # compile (or load the cache) and leave the start-up transient
+    path = states / f"n{n}_beta{beta}_w{steps}.pkl" if states else None
+    if path and path.exists():
+        return pickle.loads(path.read_bytes()), model
+    if n in TILINGS:
+        tissue = tile(warmed(1000, beta, steps, states)[0], *TILINGS[n])
+    else:
+        tissue = vf.hexagonal(n, seed=1)
+        prepare_stress_free(tissue, model)
+        Simulation(tissue, model).run(steps)
+    if path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(pickle.dumps(tissue))
+    return tissue, model
+
+
+def n_short(tissue: vf.Tissue, threshold: float = 0.01) -> int:
+    return int((vf.compute_geometry(tissue).edge_len[tissue.edges] < threshold).sum())
+
+
+def _timed(fn) -> float:
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
+
+
+def measure_point(n: int, beta: float, args) -> dict:
+    """Step and yardstick of one (N, beta), interleaved ``args.repeats`` times."""
+    tissue, model = warmed(n, beta, args.warmup, args.states)
+    sim = Simulation(tissue, model)
+    sim.run(200)  # compile (or load the cache); leaves any transient of a tiling
+    ref = vf.hexagonal(n, seed=1)
+    ref_forces = np.zeros_like(ref.positions)
+    box = ref.box
+
+    def yard(k):
+        yardstick(ref.positions, ref.he_src, ref.he_tgt, ref.he_next, ref.cell_he, box.Lx, box.Ly,
+                  model.K_A, model.A0, model.K_P, model.P0, 0.01, k, ref_forces)
+
+    yard(1)
+    steps = max(100, int(round(2e5 / n / 100)) * 100)
+    numba.set_num_threads(1)
+    flips0, steps0 = sim.t1.n_total, sim.step
+    best_step = best_yard = np.inf
+    for _ in range(args.repeats):
+        best_step = min(best_step, _timed(lambda: sim.run(steps)) / steps)
+        best_yard = min(best_yard, _timed(lambda: yard(steps)) / steps)
+    row = {"n": n, "beta": beta, "us": best_step * 1e6, "yard": best_yard * 1e6,
+           "flips": (sim.t1.n_total - flips0) / (sim.step - steps0), "short": n_short(tissue)}
+    if n == 1000:
+        row["writer"] = time_with_writer(sim, steps, args.repeats) / best_yard
+    if n >= 10_000 and numba.config.NUMBA_NUM_THREADS >= 2:
+        numba.set_num_threads(2)
+        two = min(_timed(lambda: sim.run(steps)) / steps for _ in range(args.repeats))
+        numba.set_num_threads(1)
+        row["threads"] = best_step / two
+    return row
+
+
+def time_with_writer(sim: Simulation, steps: int, repeats: int) -> float:
+    """Best seconds per step with a trajectory writer attached (default frame interval)."""
     best = np.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        sim.run(steps)
-        best = min(best, (time.perf_counter() - start) / steps)
-    return best * 1e6, sim.t1.n_total
+    with tempfile.TemporaryDirectory() as folder:
+        writer = vf.TrajectoryWriter.create(Path(folder) / "run.h5", sim.tissue, sim.model, {}, 1,
+                                            frame_every_for(sim.record_every))
+        with writer:
+            sim.run(100, writers=[writer])
+            for _ in range(repeats):
+                best = min(best, _timed(lambda: sim.run(steps, writers=[writer])) / steps)
+    return best
+
+
+STARTUP = """
+import time
+t = time.perf_counter()
+import vertexflow as vf
+tissue = vf.hexagonal(100, seed=1)
+model = vf.VertexModel(beta=0.3)
+vf.prepare_stress_free(tissue, model)
+vf.Simulation(tissue, model).run(100)
+print(time.perf_counter() - t)
+"""
+
+MEMORY = """
+import resource, sys
+import vertexflow as vf
+small = vf.hexagonal(100, seed=1)
+vf.Simulation(small, vf.VertexModel(beta=0.3)).run(100)
+def peak_kb():
+    return next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmHWM"))
+base = peak_kb()
+tissue = vf.hexagonal({n}, seed=1)
+built = peak_kb()
+open("/proc/self/clear_refs", "w").write("5")  # reset the peak to the current resident size
+vf.Simulation(tissue, vf.VertexModel(beta=0.3)).run(200)
+print(base, built, peak_kb())
+"""
+
+
+def run_python(code: str, env: dict | None = None) -> str:
+    return subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
+                          text=True, env={**os.environ, **(env or {})}).stdout
+
+
+def startup() -> dict:
+    imports = min(float(run_python("import time; t = time.perf_counter(); import vertexflow; "
+                                   "print(time.perf_counter() - t)")) for _ in range(3))
+    with tempfile.TemporaryDirectory() as cache:
+        env = {"NUMBA_CACHE_DIR": cache}
+        cold = float(run_python(STARTUP, env))
+        warm = min(float(run_python(STARTUP, env)) for _ in range(2))
+    return {"import": imports, "cold": cold, "warm": warm}
+
+
+def memory(n: int = 100_000) -> dict:
+    base, built, peak = map(int, run_python(MEMORY.format(n=n)).split())
+    return {"n": n, "built": (built - base) * 1024 / n, "run": (peak - base) * 1024 / n}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=2000,
-                        help="timed steps at N = 1000 (scaled by 1000/N for other sizes)")
-    parser.add_argument("--beta", type=float, default=0.3)
+    parser.add_argument("--sizes", default="100,1000,10000", help="comma-separated N")
+    parser.add_argument("--large", action="store_true", help="add N = 100000")
+    parser.add_argument("--betas", default="0.1,0.3,0.45", help="comma-separated beta")
+    parser.add_argument("--warmup", type=int, default=60_000, help="warm-up steps (N <= 1000)")
+    parser.add_argument("--repeats", type=int, default=5, help="interleaved timed chunks")
+    parser.add_argument("--states", type=Path, default=None,
+                        help="folder that keeps the warmed-up tissues between runs")
+    parser.add_argument("--no-startup", action="store_true", help="skip start-up and memory")
     args = parser.parse_args()
-    print(f"vertexflow {vf.__version__}: microseconds per time step "
-          f"(observables every 100 steps, beta = {args.beta}, one core)")
-    print(f"{'N cells':>8} {'us/step':>10} {'us/step/cell':>13} {'T1 flips':>9}")
-    per_cell = {}
-    for n in (100, 1000, 10000):
-        steps = max(200, args.steps * 1000 // n)
-        us, flips = time_steps(n, steps, args.beta)
-        per_cell[n] = us / n
-        print(f"{n:>8} {us:>10.1f} {us / n:>13.4f} {flips:>9}")
-    print(f"cost per cell at N=10000 / at N=1000: {per_cell[10000] / per_cell[1000]:.2f}")
+    sizes = [int(s) for s in args.sizes.split(",")] + ([100_000] if args.large else [])
+    betas = [float(b) for b in args.betas.split(",")]
+    if any(n in TILINGS for n in sizes) and 1000 not in sizes:
+        sizes.insert(0, 1000)  # the tilings are per-cell ratios to it
+    print(f"vertexflow {vf.__version__}, numba {numba.__version__}, "
+          f"{os.cpu_count()} cores; one thread unless stated; warm-up {args.warmup} steps")
+    rows = []
+    for n in sizes:
+        for beta in betas:
+            rows.append(measure_point(n, beta, args))
+            print(f"  measured N = {n}, beta = {beta}", file=sys.stderr, flush=True)
+    print(f"{'N':>7} {'beta':>5} {'flips':>7} {'short':>6} {'us/step':>9} {'yard':>8} "
+          f"{'ratio':>6} {'cell/1e3':>8} {'writer':>7} {'2 thr':>6}")
+    ratio_1000 = {row["beta"]: row["us"] / row["yard"] for row in rows if row["n"] == 1000}
+    for row in rows:
+        n, beta = row["n"], row["beta"]
+        ratio = row["us"] / row["yard"]
+        per_cell = f"{ratio / ratio_1000[beta]:.2f}" if beta in ratio_1000 else "-"
+        writer = f"{row['writer']:.2f}" if "writer" in row else "-"
+        threads = f"{row['threads']:.2f}" if "threads" in row else "-"
+        print(f"{n:>7} {beta:>5.2f} {row['flips']:>7.3f} {row['short']:>6} {row['us']:>9.1f} "
+              f"{row['yard']:>8.1f} {ratio:>6.2f} {per_cell:>8} {writer:>7} {threads:>6}")
+    print("ratio = step / yardstick; cell/1e3 = ratio / ratio at N = 1000; writer = step with a "
+          "trajectory writer / yardstick; 2 thr = speed-up on 2 threads")
+    if not args.no_startup:
+        s = startup()
+        print(f"import vertexflow {s['import']:.2f} s; cold start {s['cold']:.1f} s; "
+              f"warm start {s['warm']:.2f} s (import, 100 cells prepared, 100 steps)", flush=True)
+        m = memory()
+        print(f"memory at N = {m['n']}: {m['built']:.0f} B/cell to build, peak {m['run']:.0f} "
+              "B/cell during 200 steps (above the interpreter with vertexflow loaded)")
 
 
 if __name__ == "__main__":
