@@ -17,6 +17,7 @@ the flip log is half full so that Python can drain it.
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
 from .forces import distribute_forces, model_cell_coefficients
@@ -46,6 +47,7 @@ def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_
     """
     capacity = log_edge.shape[0]
     n_verts = positions.shape[0]
+    eligible = np.zeros(he_src.shape[0], dtype=np.int8)  # the T1 sweep's memo (this call only)
     for k in range(n_steps):
         bad, n_short = geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges,
                                        box, shape_code, False, edge_vec, edge_len, edge_inv, area,
@@ -55,7 +57,7 @@ def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_
         if n_short > 0:
             n_before = n_logged
             n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev,
-                                     he_twin, cell_he, edges, box, t1_rule, t1_threshold,
+                                     he_twin, cell_he, edges, eligible, box, t1_rule, t1_threshold,
                                      t1_new_length, params, shape_code, edge_vec, edge_len,
                                      edge_inv, area, perimeter, q_edge, q_active, centre,
                                      log_edge, log_cells, log_xy, n_logged)

@@ -84,22 +84,19 @@ def _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2):
     which a flip places vertex a (b goes the other way): the edge turned by +90 degrees,
     i.e. towards C1, checked against the side of C1 seen from the neighbours,
     ``(x + z) - (y + w)`` relative to the midpoint (``p1, n1`` and ``p2, n2`` are the
-    half-edges before and after h in C1 and its twin in C2)."""
+    half-edges before and after h in C1 and its twin in C2).  Returns
+    ``(mx, my, px, py, x, z, w, y)`` with the four neighbours as minimum-image offsets
+    ``(dx, dy)`` from the midpoint."""
     dx, dy = min_image(positions[b, 0] - positions[a, 0], positions[b, 1] - positions[a, 1], box)
     mx = positions[a, 0] + 0.5 * dx
     my = positions[a, 1] + 0.5 * dy
-    sx = 0.0
-    sy = 0.0
-    for k in range(4):
-        g = p1 if k == 0 else (n1 if k == 1 else (p2 if k == 2 else n2))
-        far = he_src[g] if k == 0 or k == 2 else he_tgt[g]
-        ox, oy = min_image(positions[far, 0] - mx, positions[far, 1] - my, box)
-        if k < 2:
-            sx += ox
-            sy += oy
-        else:
-            sx -= ox
-            sy -= oy
+    x, z, w, y = he_src[p1], he_tgt[n1], he_src[p2], he_tgt[n2]
+    ox = min_image(positions[x, 0] - mx, positions[x, 1] - my, box)
+    oz = min_image(positions[z, 0] - mx, positions[z, 1] - my, box)
+    ow = min_image(positions[w, 0] - mx, positions[w, 1] - my, box)
+    oy = min_image(positions[y, 0] - mx, positions[y, 1] - my, box)
+    sx = 0.0 + ox[0] + oz[0] - ow[0] - oy[0]
+    sy = 0.0 + ox[1] + oz[1] - ow[1] - oy[1]
     length = np.sqrt(dx * dx + dy * dy)
     if length > 0.0:
         px = -dy / length
@@ -111,7 +108,7 @@ def _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2):
         norm = np.sqrt(sx * sx + sy * sy)
         px = sx / norm
         py = sy / norm
-    return mx, my, px, py
+    return mx, my, px, py, ox, oz, ow, oy
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -139,7 +136,7 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     c3 = he_cell[v]
     c4 = he_cell[s]
     # geometry: rotate the edge about its midpoint, vertex a towards C1
-    mx, my, px, py = _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)
+    mx, my, px, py, _, _, _, _ = _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)
     half = 0.5 * new_length
     positions[a, 0], positions[a, 1] = wrap(mx + half * px, my + half * py, box)
     positions[b, 0], positions[b, 1] = wrap(mx - half * px, my - half * py, box)
@@ -172,6 +169,28 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     cell_he[c3] = _smallest_in_cycle(he_next, t)
     cell_he[c4] = _smallest_in_cycle(he_next, h)
     return mx, my
+
+
+#: States of the eligibility memo of :func:`t1_sweep`.
+UNKNOWN, ELIGIBLE, INELIGIBLE = 0, 1, 2
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _forget_eligibility(he_next, he_twin, cell_he, cells, eligible):
+    """Mark unknown the eligibility of every edge of the four ``cells`` of a flip just made.
+
+    A flip changes the sides of C1..C4 and the ``prev``/``next`` links and cells around
+    its two vertices, whose edges all belong to C1..C4; vertex degrees do not change.  So
+    :func:`can_flip` can change only for edges of these cells (both half-edges)."""
+    for k in range(4):
+        h0 = cell_he[cells[k]]
+        g = h0
+        while True:
+            eligible[g] = UNKNOWN
+            eligible[he_twin[g]] = UNKNOWN
+            g = he_next[g]
+            if g == h0:
+                break
 
 
 #: Half-edges whose connectivity a flip of ``h`` changes (see :func:`_local_half_edges`).
@@ -337,11 +356,28 @@ def _local_energy(area, perimeter, params, cells):
 @njit(cache=True, inline="always", error_model="numpy")
 def _segment(x0, y0, x1, y1):
     """Shoelace term ``r0 x r1``, length and edge-tensor terms ``(e_x^2, e_x e_y)/l`` of
-    the segment r0 -> r1."""
+    the segment r0 -> r1.  Those of r1 -> r0 are exactly ``(-r0 x r1, l, ...)``: IEEE
+    subtraction is antisymmetric, so a reversed segment needs no second evaluation."""
     ex = x1 - x0
     ey = y1 - y0
     length = np.sqrt(ex * ex + ey * ey)
     return x0 * y1 - x1 * y0, length, ex * ex / length, ex * ey / length
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _reversed(seg):
+    """The sums of :func:`_segment` for the segment run backwards."""
+    return -seg[0], seg[1], seg[2], seg[3]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _add(total, seg):
+    """Path sums (shoelace, length, S_xx, S_xy) extended by one segment."""
+    return total[0] + seg[0], total[1] + seg[1], total[2] + seg[2], total[3] + seg[3]
+
+
+#: The path sums of a path with no segment yet.
+_EMPTY = (0.0, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -357,44 +393,36 @@ def _changed_cell(area, perimeter, q_edge, c, old, new):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _path_sums(xs, ys, n, out):
-    """Segment sums (shoelace, length, S_xx, S_xy) of the path through the first ``n``
-    points of ``xs, ys``."""
-    out[:] = 0.0
-    for i in range(n - 1):
-        c, l, sxx, sxy = _segment(xs[i], ys[i], xs[i + 1], ys[i + 1])
-        out[0] += c
-        out[1] += l
-        out[2] += sxx
-        out[3] += sxy
+def _cell_load(params, cell):
+    """Stress ``K_A (A - A0) I - beta Q`` as (xx, xy, yy) and tension ``K_P (P - P0)`` of a
+    cell given as (A, P, Q_xx, Q_xy)."""
+    pressure = params[K_A] * (cell[0] - params[A0])
+    return (pressure - params[BETA] * cell[2], -params[BETA] * cell[3],
+            pressure + params[BETA] * cell[2], params[K_P] * (cell[1] - params[P0]))
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _edge_pull(fx, fy, cell_new, left, right, params, ex, ey):
-    """Add to ``(fx, fy)`` the force of one edge (vector ``e``, cells ``left`` and
-    ``right`` by their rows of ``cell_new``: A, P, Q_xx, Q_xy) on its source vertex: the
+def _edge_pull(fx, fy, left, right, ex, ey, inv):
+    """Add to ``(fx, fy)`` the force of one edge (vector ``e``, inverse length ``inv``,
+    cells ``left`` and ``right`` as their :func:`_cell_load`) on its source vertex: the
     rule of :func:`~vertexflow._kernels.forces.distribute_forces`."""
-    sxx = 0.0
-    sxy = 0.0
-    syy = 0.0
-    tt = 0.0
-    for side in range(2):
-        r = left if side == 0 else right
-        sign = 1.0 if side == 0 else -1.0
-        pressure = params[K_A] * (cell_new[r, 0] - params[A0])
-        sxx += sign * (pressure - params[BETA] * cell_new[r, 2])
-        sxy += sign * (-params[BETA] * cell_new[r, 3])
-        syy += sign * (pressure + params[BETA] * cell_new[r, 2])
-        tt += params[K_P] * (cell_new[r, 1] - params[P0])
-    inv = 1.0 / np.sqrt(ex * ex + ey * ey)
+    sxx = 0.0 + left[0] - right[0]
+    sxy = 0.0 + left[1] - right[1]
+    syy = 0.0 + left[2] - right[2]
+    tt = 0.0 + left[3] + right[3]
     fx += -0.5 * (sxx * ey - sxy * ex) + tt * ex * inv
     fy += -0.5 * (sxy * ey - syy * ex) + tt * ey * inv
     return fx, fy
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
+def _cell_energy(params, a, p):
+    return 0.5 * params[K_A] * (a - params[A0]) ** 2 + 0.5 * params[K_P] * (p - params[P0]) ** 2
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, rule, h, length,
-                    params, area, perimeter, q_edge, cells, scratch, cell_new):
+                    params, area, perimeter, q_edge, c1, c2, c3, c4):
     """Whether ``rule`` (lengthening or energy) keeps the flip of ``h`` to ``length``,
     for the edge shape tensor, computed without touching the mesh.
 
@@ -402,77 +430,82 @@ def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, r
     b to ``b' = m - (length/2) p``; see the figure of the module docstring):
     C1 ``x a b z -> x a' z``, C2 ``w b a y -> w b' y``, C3 ``y a x -> y b' a' x`` and
     C4 ``z b w -> z a' b' w``.  The new areas, perimeters and edge tensors of the four
-    cells follow from the old ones and the segment sums of the old and new paths; the
-    forces on a' and b' from the three edges at each.  Gives the same answer as making the
-    flip and measuring (:func:`t1_sweep` does that for the inertia shape tensors).
+    cells follow from the old ones and the segment sums of the old and new paths (ten
+    distinct segments, each evaluated once); the forces on a' and b' from the three edges
+    at each.  Gives the same answer as making the flip and measuring (:func:`t1_sweep`
+    does that for the inertia shape tensors).
     """
     t = he_twin[h]
     a = he_src[h]
     b = he_tgt[h]
-    p1 = he_prev[h]
-    n1 = he_next[h]
-    p2 = he_prev[t]
-    n2 = he_next[t]
-    mx, my, px, py = _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)
-    # points relative to the midpoint: 0 x, 1 z, 2 y, 3 w, 4 a, 5 b, 6 a', 7 b'
-    xs = scratch[0]
-    ys = scratch[1]
-    for k, v in enumerate((he_src[p1], he_tgt[n1], he_tgt[n2], he_src[p2], a, b)):
-        xs[k], ys[k] = min_image(positions[v, 0] - mx, positions[v, 1] - my, box)
+    mx, my, px, py, x, z, w, y = _flip_frame(positions, he_src, he_tgt, box, a, b, he_prev[h],
+                                             he_next[h], he_prev[t], he_next[t])
+    # points relative to the midpoint; a2, b2 are a', b'
+    ra = min_image(positions[a, 0] - mx, positions[a, 1] - my, box)
+    rb = min_image(positions[b, 0] - mx, positions[b, 1] - my, box)
     half = 0.5 * length
-    xs[6] = half * px
-    ys[6] = half * py
-    xs[7] = -half * px
-    ys[7] = -half * py
-    old = scratch[2, :4]
-    new = scratch[3, :4]
-    px_ = scratch[4]
-    py_ = scratch[5]
-    # (old path, new path) of C1..C4 as point indices, -1 ends a path
-    paths = ((0, 4, 5, 1), (0, 6, 1, -1), (3, 5, 4, 2), (3, 7, 2, -1),
-             (2, 4, 0, -1), (2, 7, 6, 0), (1, 5, 3, -1), (1, 6, 7, 3))
-    e_old = 0.0
-    e_new = 0.0
-    for k in range(4):
-        for which in range(2):
-            path = paths[2 * k + which]
-            n = 0
-            for i in path:
-                if i >= 0:
-                    px_[n] = xs[i]
-                    py_[n] = ys[i]
-                    n += 1
-            _path_sums(px_, py_, n, old if which == 0 else new)
-        c = cells[k]
-        cell_new[k, 0], cell_new[k, 1], cell_new[k, 2], cell_new[k, 3] = _changed_cell(
-            area, perimeter, q_edge, c, old, new)
-        if not (cell_new[k, 0] > 0.0 and np.isfinite(cell_new[k, 0])):
+    a2 = (half * px, half * py)
+    b2 = (-half * px, -half * py)
+    xa = _segment(x[0], x[1], ra[0], ra[1])
+    ab = _segment(ra[0], ra[1], rb[0], rb[1])
+    bz = _segment(rb[0], rb[1], z[0], z[1])
+    wb = _segment(w[0], w[1], rb[0], rb[1])
+    ay = _segment(ra[0], ra[1], y[0], y[1])
+    xa2 = _segment(x[0], x[1], a2[0], a2[1])
+    a2z = _segment(a2[0], a2[1], z[0], z[1])
+    wb2 = _segment(w[0], w[1], b2[0], b2[1])
+    b2y = _segment(b2[0], b2[1], y[0], y[1])
+    b2a2 = _segment(b2[0], b2[1], a2[0], a2[1])
+    # (old path, new path) of C1..C4
+    n1 = _changed_cell(area, perimeter, q_edge, c1, _add(_add(_add(_EMPTY, xa), ab), bz),
+                       _add(_add(_EMPTY, xa2), a2z))
+    n2 = _changed_cell(area, perimeter, q_edge, c2,
+                       _add(_add(_add(_EMPTY, wb), _reversed(ab)), ay),
+                       _add(_add(_EMPTY, wb2), b2y))
+    n3 = _changed_cell(area, perimeter, q_edge, c3,
+                       _add(_add(_EMPTY, _reversed(ay)), _reversed(xa)),
+                       _add(_add(_add(_EMPTY, _reversed(b2y)), b2a2), _reversed(xa2)))
+    n4 = _changed_cell(area, perimeter, q_edge, c4,
+                       _add(_add(_EMPTY, _reversed(bz)), _reversed(wb)),
+                       _add(_add(_add(_EMPTY, _reversed(a2z)), _reversed(b2a2)), _reversed(wb2)))
+    for cell in (n1, n2, n3, n4):
+        if not (cell[0] > 0.0 and np.isfinite(cell[0])):
             return False
-        e_old += 0.5 * params[K_A] * (area[c] - params[A0]) ** 2 \
-            + 0.5 * params[K_P] * (perimeter[c] - params[P0]) ** 2
-        e_new += 0.5 * params[K_A] * (cell_new[k, 0] - params[A0]) ** 2 \
-            + 0.5 * params[K_P] * (cell_new[k, 1] - params[P0]) ** 2
     if rule == ENERGY:
+        e_old = 0.0
+        e_new = 0.0
+        for c, cell in ((c1, n1), (c2, n2), (c3, n3), (c4, n4)):
+            e_old += _cell_energy(params, area[c], perimeter[c])
+            e_new += _cell_energy(params, cell[0], cell[1])
         return e_new < e_old
-    # forces on a' (edges to x, z, b') and b' (edges to y, w, a'); rows: 0 C1 .. 3 C4
-    fax, fay = _edge_pull(0.0, 0.0, cell_new, 2, 0, params, xs[0] - xs[6], ys[0] - ys[6])
-    fax, fay = _edge_pull(fax, fay, cell_new, 0, 3, params, xs[1] - xs[6], ys[1] - ys[6])
-    fax, fay = _edge_pull(fax, fay, cell_new, 3, 2, params, xs[7] - xs[6], ys[7] - ys[6])
-    fbx, fby = _edge_pull(0.0, 0.0, cell_new, 1, 2, params, xs[2] - xs[7], ys[2] - ys[7])
-    fbx, fby = _edge_pull(fbx, fby, cell_new, 3, 1, params, xs[3] - xs[7], ys[3] - ys[7])
-    fbx, fby = _edge_pull(fbx, fby, cell_new, 2, 3, params, xs[6] - xs[7], ys[6] - ys[7])
-    return (fbx - fax) * (xs[7] - xs[6]) + (fby - fay) * (ys[7] - ys[6]) > 0.0
+    # forces on a' (edges to x, z, b') and b' (edges to y, w, a')
+    s1 = _cell_load(params, n1)
+    s2 = _cell_load(params, n2)
+    s3 = _cell_load(params, n3)
+    s4 = _cell_load(params, n4)
+    inv_ab = 1.0 / b2a2[1]
+    fax, fay = _edge_pull(0.0, 0.0, s3, s1, x[0] - a2[0], x[1] - a2[1], 1.0 / xa2[1])
+    fax, fay = _edge_pull(fax, fay, s1, s4, z[0] - a2[0], z[1] - a2[1], 1.0 / a2z[1])
+    fax, fay = _edge_pull(fax, fay, s4, s3, b2[0] - a2[0], b2[1] - a2[1], inv_ab)
+    fbx, fby = _edge_pull(0.0, 0.0, s2, s3, y[0] - b2[0], y[1] - b2[1], 1.0 / b2y[1])
+    fbx, fby = _edge_pull(fbx, fby, s4, s2, w[0] - b2[0], w[1] - b2[1], 1.0 / wb2[1])
+    fbx, fby = _edge_pull(fbx, fby, s3, s4, a2[0] - b2[0], a2[1] - b2[1], inv_ab)
+    return (fbx - fax) * (b2[0] - a2[0]) + (fby - fay) * (b2[1] - a2[1]) > 0.0
 
 
 @njit(cache=True, error_model="numpy")
-def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges, box,
-             rule, threshold, new_length, params, shape_code,
+def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
+             eligible, box, rule, threshold, new_length, params, shape_code,
              edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre,
              log_edge, log_cells, log_xy, n_logged):
     """Apply the T1 ``rule`` (a code of :data:`T1_RULES`) to every eligible edge shorter
     than ``threshold``; append each flip made to the log.
 
-    ``edges`` lists one half-edge per edge (``Tissue.edges``).  ``edge_len`` and the
+    ``edges`` lists one half-edge per edge (``Tissue.edges``).  ``eligible`` (int8, one
+    per half-edge) memoises :func:`can_flip` across sweeps (``UNKNOWN``, ``ELIGIBLE``,
+    ``INELIGIBLE``): it depends on the topology only, so a collapsed edge tested at every
+    step walks its cells once; every flip made forgets the edges of its four cells
+    (:func:`_forget_eligibility`).  Pass zeros for a mesh the memo has not seen.  ``edge_len`` and the
     other geometry arrays hold the geometry at the start of the sweep; the geometry
     around every flip (and every tried and undone flip) is brought up to date at once,
     so that the arrays describe the mesh at the end of the sweep and later candidates see
@@ -488,8 +521,6 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     saved_cell = np.empty(4, dtype=np.int64)
     saved_pos = np.empty((2, 2))
     saved_geo = np.empty((N_LOCAL + 4, 6))
-    scratch = np.empty((6, 8))
-    cell_new = np.empty((4, 4))
     thr2 = threshold * threshold
     bad = -1
     for k in range(edges.shape[0]):
@@ -498,13 +529,16 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         h = edges[k]
         if edge_len[h] >= threshold:
             continue
-        a = he_src[h]
-        b = he_tgt[h]
-        dx, dy = min_image(positions[b, 0] - positions[a, 0], positions[b, 1] - positions[a, 1], box)
+        # edge_vec is current (refreshed around every flip) and equals the minimum image
+        # of r[tgt] - r[src] bit for bit, also for a twin (IEEE negation is exact)
+        dx = edge_vec[h, 0]
+        dy = edge_vec[h, 1]
         length2 = dx * dx + dy * dy
         if length2 >= thr2:
             continue
-        if not can_flip(he_cell, he_next, he_prev, he_twin, h):
+        if eligible[h] == UNKNOWN:
+            eligible[h] = ELIGIBLE if can_flip(he_cell, he_next, he_prev, he_twin, h) else INELIGIBLE
+        if eligible[h] == INELIGIBLE:
             continue
         c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
         cells[0] = c1
@@ -517,8 +551,8 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
             length = 2.0 * np.sqrt(length2)
         if tested and shape_code == 0:  # the edge tensor: decide without touching the mesh
             if not _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box,
-                                   rule, h, length, params, area, perimeter, q_edge, cells,
-                                   scratch, cell_new):
+                                   rule, h, length, params, area, perimeter, q_edge, c1, c2,
+                                   c3, c4):
                 continue
             tested = False  # decided: make the flip
         _local_half_edges(he_next, he_prev, he_twin, h, local)
@@ -552,6 +586,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
                 continue
         elif flip_bad >= 0 and bad < 0:
             bad = flip_bad
+        _forget_eligibility(he_next, he_twin, cell_he, cells, eligible)
         log_edge[n_logged] = h
         log_cells[n_logged, 0] = c1
         log_cells[n_logged, 1] = c2

@@ -152,7 +152,8 @@ def apply_t1_rule(tissue, model, rule: str = DEFAULT_T1_RULE, threshold: float =
     log_edge = np.zeros(capacity, dtype=np.int64)
     log_cells = np.zeros((capacity, LOG_CELLS), dtype=np.int64)
     log_xy = np.zeros((capacity, 2))
-    n, _ = t1_sweep(*_arrays(tissue), edges, tissue.box.vector, code, float(threshold), new_length,
+    n, _ = t1_sweep(*_arrays(tissue), edges, np.zeros(tissue.n_half_edges, dtype=np.int8),
+                    tissue.box.vector, code, float(threshold), new_length,
                     model.vector, model.shape_code, geom.edge_vec, geom.edge_len, geom.edge_inv,
                     geom.area, geom.perimeter, geom.q_edge, geom.q_active, geom.centre,
                     log_edge, log_cells, log_xy, 0)
