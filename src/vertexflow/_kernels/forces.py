@@ -39,7 +39,9 @@ def distribute_forces(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_in
     with perp(e) = (e_y, -e_x).  This is the per-vertex rule above regrouped: each edge
     enters dA/dr of both its end vertices with perp(e)/2 and dP/dr with -+t.
     """
-    forces[:, :] = 0.0
+    for i in range(forces.shape[0]):
+        forces[i, 0] = 0.0
+        forces[i, 1] = 0.0
     for k in range(edges.shape[0]):
         h = uint64(edges[k])
         c1 = he_cell[h]

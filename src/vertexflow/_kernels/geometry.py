@@ -223,7 +223,9 @@ def cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code, with
             centre[c, 0], centre[c, 1] = _centre(positions, he_src, he_next, cell_he, box,
                                                  edge_vec, c)
     if shape_code == 0:
-        q_active[:, :] = q_edge
+        for ci in range(n_cells):  # a loop: a slice assignment costs seconds of compilation
+            q_active[ci, 0] = q_edge[ci, 0]
+            q_active[ci, 1] = q_edge[ci, 1]
     else:
         for ci in range(n_cells):
             c = uint64(ci)

@@ -45,7 +45,7 @@ def _n_sides(he_next, h):
     return n
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _smallest_in_cycle(he_next, h):
     """The smallest half-edge index of the ``next``-cycle through ``h``."""
     best = h
@@ -64,7 +64,7 @@ def t1_cells(he_cell, he_next, he_prev, he_twin, h):
     return (he_cell[h], he_cell[t], he_cell[he_twin[he_prev[h]]], he_cell[he_twin[he_next[h]]])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def can_flip(he_cell, he_next, he_prev, he_twin, h):
     """Whether the edge of half-edge ``h`` may be flipped (see the module docstring)."""
     c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
@@ -85,18 +85,40 @@ def _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2):
     i.e. towards C1, checked against the side of C1 seen from the neighbours,
     ``(x + z) - (y + w)`` relative to the midpoint (``p1, n1`` and ``p2, n2`` are the
     half-edges before and after h in C1 and its twin in C2).  Returns
-    ``(mx, my, px, py, x, z, w, y)`` with the four neighbours as minimum-image offsets
-    ``(dx, dy)`` from the midpoint."""
+    ``(mx, my, px, py, x, z, w, y, a, b)`` with the six points as minimum-image offsets
+    ``(dx, dy)`` from the midpoint.
+
+    The points are taken in one loop so that :func:`min_image` is inlined twice, not
+    seven times: numba's inlining costs about 0.1 s of compilation per call site."""
     dx, dy = min_image(positions[b, 0] - positions[a, 0], positions[b, 1] - positions[a, 1], box)
     mx = positions[a, 0] + 0.5 * dx
     my = positions[a, 1] + 0.5 * dy
     x, z, w, y = he_src[p1], he_tgt[n1], he_src[p2], he_tgt[n2]
-    ox = min_image(positions[x, 0] - mx, positions[x, 1] - my, box)
-    oz = min_image(positions[z, 0] - mx, positions[z, 1] - my, box)
-    ow = min_image(positions[w, 0] - mx, positions[w, 1] - my, box)
-    oy = min_image(positions[y, 0] - mx, positions[y, 1] - my, box)
-    sx = 0.0 + ox[0] + oz[0] - ow[0] - oy[0]
-    sy = 0.0 + ox[1] + oz[1] - ow[1] - oy[1]
+    sx = 0.0
+    sy = 0.0
+    ox = oz = ow = oy = oa = ob = (0.0, 0.0)
+    for k in range(6):
+        v = x if k == 0 else (z if k == 1 else (w if k == 2 else (y if k == 3 else (
+            a if k == 4 else b))))
+        o = min_image(positions[v, 0] - mx, positions[v, 1] - my, box)
+        if k == 0:
+            ox = o
+        elif k == 1:
+            oz = o
+        elif k == 2:
+            ow = o
+        elif k == 3:
+            oy = o
+        elif k == 4:
+            oa = o
+        else:
+            ob = o
+        if k < 2:
+            sx += o[0]
+            sy += o[1]
+        elif k < 4:
+            sx -= o[0]
+            sy -= o[1]
     length = np.sqrt(dx * dx + dy * dy)
     if length > 0.0:
         px = -dy / length
@@ -108,10 +130,10 @@ def _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2):
         norm = np.sqrt(sx * sx + sy * sy)
         px = sx / norm
         py = sy / norm
-    return mx, my, px, py, ox, oz, ow, oy
+    return mx, my, px, py, ox, oz, ow, oy, oa, ob
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he,
               box, h, new_length):
     """Flip the edge of half-edge ``h`` (no eligibility check: see :func:`can_flip`).
@@ -136,11 +158,22 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     c3 = he_cell[v]
     c4 = he_cell[s]
     # geometry: rotate the edge about its midpoint, vertex a towards C1
-    mx, my, px, py, _, _, _, _ = _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)
+    mx, my, px, py = _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)[:4]
     half = 0.5 * new_length
-    positions[a, 0], positions[a, 1] = wrap(mx + half * px, my + half * py, box)
-    positions[b, 0], positions[b, 1] = wrap(mx - half * px, my - half * py, box)
-    mx, my = wrap(mx, my, box)
+    for k in range(3):  # one inlined wrap (see _flip_frame)
+        if k == 0:
+            qx, qy = mx + half * px, my + half * py
+        elif k == 1:
+            qx, qy = mx - half * px, my - half * py
+        else:
+            qx, qy = mx, my
+        wx, wy = wrap(qx, qy, box)
+        if k == 0:
+            positions[a, 0], positions[a, 1] = wx, wy
+        elif k == 1:
+            positions[b, 0], positions[b, 1] = wx, wy
+        else:
+            mx, my = wx, wy
     # C1 and C2 lose the edge
     he_next[p1] = n1
     he_prev[n1] = p1
@@ -164,10 +197,9 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     he_cell[h] = c4
     # keep cell_he canonical (the smallest half-edge of each cell), so that a tissue
     # rebuilt from stored arrays walks its cells in the same order (bitwise resumes)
-    cell_he[c1] = _smallest_in_cycle(he_next, n1)
-    cell_he[c2] = _smallest_in_cycle(he_next, n2)
-    cell_he[c3] = _smallest_in_cycle(he_next, t)
-    cell_he[c4] = _smallest_in_cycle(he_next, h)
+    for k in range(4):
+        c, g = (c1, n1) if k == 0 else ((c2, n2) if k == 1 else ((c3, t) if k == 2 else (c4, h)))
+        cell_he[c] = _smallest_in_cycle(he_next, g)
     return mx, my
 
 
@@ -175,7 +207,7 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
 UNKNOWN, ELIGIBLE, INELIGIBLE = 0, 1, 2
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _forget_eligibility(he_next, he_twin, cell_he, cells, eligible):
     """Mark unknown the eligibility of every edge of the four ``cells`` of a flip just made.
 
@@ -197,7 +229,7 @@ def _forget_eligibility(he_next, he_twin, cell_he, cells, eligible):
 N_LOCAL = 10
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _local_half_edges(he_next, he_prev, he_twin, h, out):
     """Fill ``out`` (N_LOCAL,) with every half-edge whose src, tgt, cell, next or prev a
     flip of ``h`` may change: h, its twin, their neighbours in C1 and C2 and the twins
@@ -215,7 +247,7 @@ def _local_half_edges(he_next, he_prev, he_twin, h, out):
     out[9] = he_twin[out[5]]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
           saved_he, saved_cell, saved_pos):
     """Copy the mesh entries a flip changes, so that :func:`_restore` undoes it exactly."""
@@ -234,7 +266,7 @@ def _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, 
         saved_pos[k, 1] = positions[v, 1]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
              saved_he, saved_cell, saved_pos):
     for k in range(N_LOCAL):
@@ -252,7 +284,7 @@ def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, loca
         positions[v, 1] = saved_pos[k, 1]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, shape_code, local,
                   cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre):
     """Recompute the geometry a flip (or its undo) changes: the five edges at its two
@@ -269,7 +301,7 @@ def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, sha
     return bad
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _save_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
                    saved):
     """Copy the geometry :func:`_refresh_flip` overwrites into ``saved`` (N_LOCAL + 4, 6)."""
@@ -290,7 +322,7 @@ def _save_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, 
         saved[r, 5] = q_active[c, 1]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _restore_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
                       q_active, saved):
     for k in range(N_LOCAL):
@@ -310,7 +342,7 @@ def _restore_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimete
         q_active[c, 1] = saved[r, 5]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter, q_active,
                   params, g0):
     """Force on the source vertex of half-edge ``g0`` (the rule of
@@ -343,7 +375,7 @@ def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter
     return fx, fy
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _local_energy(area, perimeter, params, cells):
     e = 0.0
     for k in range(4):
@@ -353,7 +385,7 @@ def _local_energy(area, perimeter, params, cells):
     return e
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _segment(x0, y0, x1, y1):
     """Shoelace term ``r0 x r1``, length and edge-tensor terms ``(e_x^2, e_x e_y)/l`` of
     the segment r0 -> r1.  Those of r1 -> r0 are exactly ``(-r0 x r1, l, ...)``: IEEE
@@ -364,13 +396,13 @@ def _segment(x0, y0, x1, y1):
     return x0 * y1 - x1 * y0, length, ex * ex / length, ex * ey / length
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _reversed(seg):
     """The sums of :func:`_segment` for the segment run backwards."""
     return -seg[0], seg[1], seg[2], seg[3]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _add(total, seg):
     """Path sums (shoelace, length, S_xx, S_xy) extended by one segment."""
     return total[0] + seg[0], total[1] + seg[1], total[2] + seg[2], total[3] + seg[3]
@@ -380,28 +412,28 @@ def _add(total, seg):
 _EMPTY = (0.0, 0.0, 0.0, 0.0)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _changed_cell(area, perimeter, q_edge, c, old, new):
-    """Area, perimeter and edge tensor (Q_xx, Q_xy) of cell ``c`` once the boundary path
-    whose segment sums are ``old`` (shoelace, length, S_xx, S_xy) is replaced by the path
-    with sums ``new`` between the same end points."""
-    a = area[c] + 0.5 * (new[0] - old[0])
-    p = perimeter[c] + new[1] - old[1]
-    sxx = (q_edge[c, 0] + 0.5) * perimeter[c] + new[2] - old[2]
-    sxy = q_edge[c, 1] * perimeter[c] + new[3] - old[3]
+@njit(cache=True, error_model="numpy")
+def _changed_cell(cell, old, new):
+    """Area, perimeter and edge tensor (Q_xx, Q_xy) of a cell given as (A, P, Q_xx, Q_xy)
+    once the boundary path whose segment sums are ``old`` (shoelace, length, S_xx, S_xy)
+    is replaced by the path with sums ``new`` between the same end points."""
+    a = cell[0] + 0.5 * (new[0] - old[0])
+    p = cell[1] + new[1] - old[1]
+    sxx = (cell[2] + 0.5) * cell[1] + new[2] - old[2]
+    sxy = cell[3] * cell[1] + new[3] - old[3]
     return a, p, sxx / p - 0.5, sxy / p
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _cell_load(params, cell):
+@njit(cache=True, error_model="numpy")
+def _cell_load(model, cell):
     """Stress ``K_A (A - A0) I - beta Q`` as (xx, xy, yy) and tension ``K_P (P - P0)`` of a
-    cell given as (A, P, Q_xx, Q_xy)."""
-    pressure = params[K_A] * (cell[0] - params[A0])
-    return (pressure - params[BETA] * cell[2], -params[BETA] * cell[3],
-            pressure + params[BETA] * cell[2], params[K_P] * (cell[1] - params[P0]))
+    cell given as (A, P, Q_xx, Q_xy); ``model`` is the parameter vector as a tuple."""
+    pressure = model[K_A] * (cell[0] - model[A0])
+    return (pressure - model[BETA] * cell[2], -model[BETA] * cell[3],
+            pressure + model[BETA] * cell[2], model[K_P] * (cell[1] - model[P0]))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _edge_pull(fx, fy, left, right, ex, ey, inv):
     """Add to ``(fx, fy)`` the force of one edge (vector ``e``, inverse length ``inv``,
     cells ``left`` and ``right`` as their :func:`_cell_load`) on its source vertex: the
@@ -415,34 +447,17 @@ def _edge_pull(fx, fy, left, right, ex, ey, inv):
     return fx, fy
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _cell_energy(params, a, p):
-    return 0.5 * params[K_A] * (a - params[A0]) ** 2 + 0.5 * params[K_P] * (p - params[P0]) ** 2
+@njit(cache=True, error_model="numpy")
+def _cell_energy(model, a, p):
+    return 0.5 * model[K_A] * (a - model[A0]) ** 2 + 0.5 * model[K_P] * (p - model[P0]) ** 2
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, rule, h, length,
-                    params, area, perimeter, q_edge, c1, c2, c3, c4):
-    """Whether ``rule`` (lengthening or energy) keeps the flip of ``h`` to ``length``,
-    for the edge shape tensor, computed without touching the mesh.
-
-    The flip changes four boundary paths (vertex a moves to ``a' = m + (length/2) p``,
-    b to ``b' = m - (length/2) p``; see the figure of the module docstring):
-    C1 ``x a b z -> x a' z``, C2 ``w b a y -> w b' y``, C3 ``y a x -> y b' a' x`` and
-    C4 ``z b w -> z a' b' w``.  The new areas, perimeters and edge tensors of the four
-    cells follow from the old ones and the segment sums of the old and new paths (ten
-    distinct segments, each evaluated once); the forces on a' and b' from the three edges
-    at each.  Gives the same answer as making the flip and measuring (:func:`t1_sweep`
-    does that for the inertia shape tensors).
-    """
-    t = he_twin[h]
-    a = he_src[h]
-    b = he_tgt[h]
-    mx, my, px, py, x, z, w, y = _flip_frame(positions, he_src, he_tgt, box, a, b, he_prev[h],
-                                             he_next[h], he_prev[t], he_next[t])
-    # points relative to the midpoint; a2, b2 are a', b'
-    ra = min_image(positions[a, 0] - mx, positions[a, 1] - my, box)
-    rb = min_image(positions[b, 0] - mx, positions[b, 1] - my, box)
+@njit(cache=True, error_model="numpy")
+def _keeps_flip(rule, length, model, px, py, x, z, w, y, ra, rb, cell1, cell2, cell3, cell4):
+    """The decision of :func:`_trial_in_place` from scalars: the flip direction ``(px,
+    py)``, the points x, z, w, y, a, b relative to the edge midpoint and the four cells as
+    (A, P, Q_xx, Q_xy).  It takes no arrays, so it compiles on its own and LLVM inlines it
+    (numba's own inlining of this much code costs seconds of compilation)."""
     half = 0.5 * length
     a2 = (half * px, half * py)
     b2 = (-half * px, -half * py)
@@ -457,16 +472,12 @@ def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, r
     b2y = _segment(b2[0], b2[1], y[0], y[1])
     b2a2 = _segment(b2[0], b2[1], a2[0], a2[1])
     # (old path, new path) of C1..C4
-    n1 = _changed_cell(area, perimeter, q_edge, c1, _add(_add(_add(_EMPTY, xa), ab), bz),
-                       _add(_add(_EMPTY, xa2), a2z))
-    n2 = _changed_cell(area, perimeter, q_edge, c2,
-                       _add(_add(_add(_EMPTY, wb), _reversed(ab)), ay),
+    n1 = _changed_cell(cell1, _add(_add(_add(_EMPTY, xa), ab), bz), _add(_add(_EMPTY, xa2), a2z))
+    n2 = _changed_cell(cell2, _add(_add(_add(_EMPTY, wb), _reversed(ab)), ay),
                        _add(_add(_EMPTY, wb2), b2y))
-    n3 = _changed_cell(area, perimeter, q_edge, c3,
-                       _add(_add(_EMPTY, _reversed(ay)), _reversed(xa)),
+    n3 = _changed_cell(cell3, _add(_add(_EMPTY, _reversed(ay)), _reversed(xa)),
                        _add(_add(_add(_EMPTY, _reversed(b2y)), b2a2), _reversed(xa2)))
-    n4 = _changed_cell(area, perimeter, q_edge, c4,
-                       _add(_add(_EMPTY, _reversed(bz)), _reversed(wb)),
+    n4 = _changed_cell(cell4, _add(_add(_EMPTY, _reversed(bz)), _reversed(wb)),
                        _add(_add(_add(_EMPTY, _reversed(a2z)), _reversed(b2a2)), _reversed(wb2)))
     for cell in (n1, n2, n3, n4):
         if not (cell[0] > 0.0 and np.isfinite(cell[0])):
@@ -474,15 +485,15 @@ def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, r
     if rule == ENERGY:
         e_old = 0.0
         e_new = 0.0
-        for c, cell in ((c1, n1), (c2, n2), (c3, n3), (c4, n4)):
-            e_old += _cell_energy(params, area[c], perimeter[c])
-            e_new += _cell_energy(params, cell[0], cell[1])
+        for old, cell in ((cell1, n1), (cell2, n2), (cell3, n3), (cell4, n4)):
+            e_old += _cell_energy(model, old[0], old[1])
+            e_new += _cell_energy(model, cell[0], cell[1])
         return e_new < e_old
     # forces on a' (edges to x, z, b') and b' (edges to y, w, a')
-    s1 = _cell_load(params, n1)
-    s2 = _cell_load(params, n2)
-    s3 = _cell_load(params, n3)
-    s4 = _cell_load(params, n4)
+    s1 = _cell_load(model, n1)
+    s2 = _cell_load(model, n2)
+    s3 = _cell_load(model, n3)
+    s4 = _cell_load(model, n4)
     inv_ab = 1.0 / b2a2[1]
     fax, fay = _edge_pull(0.0, 0.0, s3, s1, x[0] - a2[0], x[1] - a2[1], 1.0 / xa2[1])
     fax, fay = _edge_pull(fax, fay, s1, s4, z[0] - a2[0], z[1] - a2[1], 1.0 / a2z[1])
@@ -491,6 +502,34 @@ def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, r
     fbx, fby = _edge_pull(fbx, fby, s4, s2, w[0] - b2[0], w[1] - b2[1], 1.0 / wb2[1])
     fbx, fby = _edge_pull(fbx, fby, s3, s4, a2[0] - b2[0], a2[1] - b2[1], inv_ab)
     return (fbx - fax) * (b2[0] - a2[0]) + (fby - fay) * (b2[1] - a2[1]) > 0.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, rule, h, length,
+                    params, area, perimeter, q_edge, c1, c2, c3, c4):
+    """Whether ``rule`` (lengthening or energy) keeps the flip of ``h`` to ``length``,
+    for the edge shape tensor, computed without touching the mesh.
+
+    The flip changes four boundary paths (vertex a moves to ``a' = m + (length/2) p``,
+    b to ``b' = m - (length/2) p``; see the figure of the module docstring):
+    C1 ``x a b z -> x a' z``, C2 ``w b a y -> w b' y``, C3 ``y a x -> y b' a' x`` and
+    C4 ``z b w -> z a' b' w``.  The new areas, perimeters and edge tensors of the four
+    cells follow from the old ones and the segment sums of the old and new paths (ten
+    distinct segments, each evaluated once); the forces on a' and b' from the three edges
+    at each (:func:`_keeps_flip`).  Gives the same answer as making the flip and measuring
+    (:func:`t1_sweep` does that for the inertia shape tensors).
+    """
+    t = he_twin[h]
+    a = he_src[h]
+    b = he_tgt[h]
+    _, _, px, py, x, z, w, y, ra, rb = _flip_frame(positions, he_src, he_tgt, box, a, b,
+                                                   he_prev[h], he_next[h], he_prev[t], he_next[t])
+    model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
+    return _keeps_flip(rule, length, model, px, py, x, z, w, y, ra, rb,
+                       (area[c1], perimeter[c1], q_edge[c1, 0], q_edge[c1, 1]),
+                       (area[c2], perimeter[c2], q_edge[c2, 0], q_edge[c2, 1]),
+                       (area[c3], perimeter[c3], q_edge[c3, 0], q_edge[c3, 1]),
+                       (area[c4], perimeter[c4], q_edge[c4, 0], q_edge[c4, 1]))
 
 
 @njit(cache=True, error_model="numpy")
