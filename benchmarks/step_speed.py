@@ -147,7 +147,8 @@ def tile(tissue: vf.Tissue, kx: int, ky: int) -> vf.Tissue:
     return vf.Tissue.from_polygons(positions, cells, vf.Box.periodic_box(kx * lx, ky * ly))
 
 
-def warmed(n: int, beta: float, steps: int, states: Path | None) -> tuple[vf.Tissue, vf.VertexModel]:
+def warmed(n: int, beta: float, steps: int,
+           states: Path | None) -> tuple[vf.Tissue, vf.VertexModel]:
     """The tissue of ``n`` cells at ``beta`` after ``steps`` warm-up steps (see the module
     docstring), loaded from ``states`` when it holds it."""
     model = vf.VertexModel(beta=beta)
@@ -239,7 +240,8 @@ import vertexflow as vf
 small = vf.hexagonal(100, seed=1)
 vf.Simulation(small, vf.VertexModel(beta=0.3)).run(100)
 def peak_kb():
-    return next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmHWM"))
+    return next(int(line.split()[1]) for line in open("/proc/self/status")
+                if line.startswith("VmHWM"))
 base = peak_kb()
 tissue = vf.hexagonal({n}, seed=1)
 built = peak_kb()

@@ -544,8 +544,9 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     per half-edge) memoises :func:`can_flip` across sweeps (``UNKNOWN``, ``ELIGIBLE``,
     ``INELIGIBLE``): it depends on the topology only, so a collapsed edge tested at every
     step walks its cells once; every flip made forgets the edges of its four cells
-    (:func:`_forget_eligibility`).  Pass zeros for a mesh the memo has not seen.  ``edge_len`` and the
-    other geometry arrays hold the geometry at the start of the sweep; the geometry
+    (:func:`_forget_eligibility`).  Pass zeros for a mesh the memo has not seen.
+
+    ``edge_len`` and the other geometry arrays hold the geometry at the start of the sweep; the geometry
     around every flip (and every tried and undone flip) is brought up to date at once,
     so that the arrays describe the mesh at the end of the sweep and later candidates see
     the moved vertices.  ``params`` and ``shape_code`` are the model's (forces and energy
@@ -576,7 +577,8 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         if length2 >= thr2:
             continue
         if eligible[h] == UNKNOWN:
-            eligible[h] = ELIGIBLE if can_flip(he_cell, he_next, he_prev, he_twin, h) else INELIGIBLE
+            ok = can_flip(he_cell, he_next, he_prev, he_twin, h)
+            eligible[h] = ELIGIBLE if ok else INELIGIBLE
         if eligible[h] == INELIGIBLE:
             continue
         c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
