@@ -45,7 +45,7 @@ def _n_sides(he_next, h):
     return n
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _smallest_in_cycle(he_next, h):
     """The smallest half-edge index of the ``next``-cycle through ``h``."""
     best = h
@@ -64,7 +64,7 @@ def t1_cells(he_cell, he_next, he_prev, he_twin, h):
     return (he_cell[h], he_cell[t], he_cell[he_twin[he_prev[h]]], he_cell[he_twin[he_next[h]]])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def can_flip(he_cell, he_next, he_prev, he_twin, h):
     """Whether the edge of half-edge ``h`` may be flipped (see the module docstring)."""
     c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
@@ -84,22 +84,41 @@ def _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2):
     which a flip places vertex a (b goes the other way): the edge turned by +90 degrees,
     i.e. towards C1, checked against the side of C1 seen from the neighbours,
     ``(x + z) - (y + w)`` relative to the midpoint (``p1, n1`` and ``p2, n2`` are the
-    half-edges before and after h in C1 and its twin in C2)."""
+    half-edges before and after h in C1 and its twin in C2).  Returns
+    ``(mx, my, px, py, x, z, w, y, a, b)`` with the six points as minimum-image offsets
+    ``(dx, dy)`` from the midpoint.
+
+    The points are taken in one loop so that :func:`min_image` is inlined twice, not
+    seven times: numba's inlining costs about 0.1 s of compilation per call site."""
     dx, dy = min_image(positions[b, 0] - positions[a, 0], positions[b, 1] - positions[a, 1], box)
     mx = positions[a, 0] + 0.5 * dx
     my = positions[a, 1] + 0.5 * dy
+    x, z, w, y = he_src[p1], he_tgt[n1], he_src[p2], he_tgt[n2]
     sx = 0.0
     sy = 0.0
-    for k in range(4):
-        g = p1 if k == 0 else (n1 if k == 1 else (p2 if k == 2 else n2))
-        far = he_src[g] if k == 0 or k == 2 else he_tgt[g]
-        ox, oy = min_image(positions[far, 0] - mx, positions[far, 1] - my, box)
-        if k < 2:
-            sx += ox
-            sy += oy
+    ox = oz = ow = oy = oa = ob = (0.0, 0.0)
+    for k in range(6):
+        v = x if k == 0 else (z if k == 1 else (w if k == 2 else (y if k == 3 else (
+            a if k == 4 else b))))
+        o = min_image(positions[v, 0] - mx, positions[v, 1] - my, box)
+        if k == 0:
+            ox = o
+        elif k == 1:
+            oz = o
+        elif k == 2:
+            ow = o
+        elif k == 3:
+            oy = o
+        elif k == 4:
+            oa = o
         else:
-            sx -= ox
-            sy -= oy
+            ob = o
+        if k < 2:
+            sx += o[0]
+            sy += o[1]
+        elif k < 4:
+            sx -= o[0]
+            sy -= o[1]
     length = np.sqrt(dx * dx + dy * dy)
     if length > 0.0:
         px = -dy / length
@@ -111,10 +130,10 @@ def _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2):
         norm = np.sqrt(sx * sx + sy * sy)
         px = sx / norm
         py = sy / norm
-    return mx, my, px, py
+    return mx, my, px, py, ox, oz, ow, oy, oa, ob
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he,
               box, h, new_length):
     """Flip the edge of half-edge ``h`` (no eligibility check: see :func:`can_flip`).
@@ -139,11 +158,22 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     c3 = he_cell[v]
     c4 = he_cell[s]
     # geometry: rotate the edge about its midpoint, vertex a towards C1
-    mx, my, px, py = _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)
+    mx, my, px, py = _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)[:4]
     half = 0.5 * new_length
-    positions[a, 0], positions[a, 1] = wrap(mx + half * px, my + half * py, box)
-    positions[b, 0], positions[b, 1] = wrap(mx - half * px, my - half * py, box)
-    mx, my = wrap(mx, my, box)
+    for k in range(3):  # one inlined wrap (see _flip_frame)
+        if k == 0:
+            qx, qy = mx + half * px, my + half * py
+        elif k == 1:
+            qx, qy = mx - half * px, my - half * py
+        else:
+            qx, qy = mx, my
+        wx, wy = wrap(qx, qy, box)
+        if k == 0:
+            positions[a, 0], positions[a, 1] = wx, wy
+        elif k == 1:
+            positions[b, 0], positions[b, 1] = wx, wy
+        else:
+            mx, my = wx, wy
     # C1 and C2 lose the edge
     he_next[p1] = n1
     he_prev[n1] = p1
@@ -167,18 +197,39 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     he_cell[h] = c4
     # keep cell_he canonical (the smallest half-edge of each cell), so that a tissue
     # rebuilt from stored arrays walks its cells in the same order (bitwise resumes)
-    cell_he[c1] = _smallest_in_cycle(he_next, n1)
-    cell_he[c2] = _smallest_in_cycle(he_next, n2)
-    cell_he[c3] = _smallest_in_cycle(he_next, t)
-    cell_he[c4] = _smallest_in_cycle(he_next, h)
+    for k in range(4):
+        c, g = (c1, n1) if k == 0 else ((c2, n2) if k == 1 else ((c3, t) if k == 2 else (c4, h)))
+        cell_he[c] = _smallest_in_cycle(he_next, g)
     return mx, my
+
+
+#: States of the eligibility memo of :func:`t1_sweep`.
+UNKNOWN, ELIGIBLE, INELIGIBLE = 0, 1, 2
+
+
+@njit(cache=True, error_model="numpy")
+def _forget_eligibility(he_next, he_twin, cell_he, cells, eligible):
+    """Mark unknown the eligibility of every edge of the four ``cells`` of a flip just made.
+
+    A flip changes the sides of C1..C4 and the ``prev``/``next`` links and cells around
+    its two vertices, whose edges all belong to C1..C4; vertex degrees do not change.  So
+    :func:`can_flip` can change only for edges of these cells (both half-edges)."""
+    for k in range(4):
+        h0 = cell_he[cells[k]]
+        g = h0
+        while True:
+            eligible[g] = UNKNOWN
+            eligible[he_twin[g]] = UNKNOWN
+            g = he_next[g]
+            if g == h0:
+                break
 
 
 #: Half-edges whose connectivity a flip of ``h`` changes (see :func:`_local_half_edges`).
 N_LOCAL = 10
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _local_half_edges(he_next, he_prev, he_twin, h, out):
     """Fill ``out`` (N_LOCAL,) with every half-edge whose src, tgt, cell, next or prev a
     flip of ``h`` may change: h, its twin, their neighbours in C1 and C2 and the twins
@@ -196,7 +247,7 @@ def _local_half_edges(he_next, he_prev, he_twin, h, out):
     out[9] = he_twin[out[5]]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
           saved_he, saved_cell, saved_pos):
     """Copy the mesh entries a flip changes, so that :func:`_restore` undoes it exactly."""
@@ -215,7 +266,7 @@ def _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, 
         saved_pos[k, 1] = positions[v, 1]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
              saved_he, saved_cell, saved_pos):
     for k in range(N_LOCAL):
@@ -233,7 +284,7 @@ def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, loca
         positions[v, 1] = saved_pos[k, 1]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, shape_code, local,
                   cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre):
     """Recompute the geometry a flip (or its undo) changes: the five edges at its two
@@ -250,7 +301,7 @@ def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, sha
     return bad
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _save_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
                    saved):
     """Copy the geometry :func:`_refresh_flip` overwrites into ``saved`` (N_LOCAL + 4, 6)."""
@@ -271,7 +322,7 @@ def _save_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, 
         saved[r, 5] = q_active[c, 1]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _restore_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
                       q_active, saved):
     for k in range(N_LOCAL):
@@ -291,7 +342,7 @@ def _restore_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimete
         q_active[c, 1] = saved[r, 5]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter, q_active,
                   params, g0):
     """Force on the source vertex of half-edge ``g0`` (the rule of
@@ -324,7 +375,7 @@ def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter
     return fx, fy
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _local_energy(area, perimeter, params, cells):
     e = 0.0
     for k in range(4):
@@ -334,67 +385,128 @@ def _local_energy(area, perimeter, params, cells):
     return e
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _segment(x0, y0, x1, y1):
     """Shoelace term ``r0 x r1``, length and edge-tensor terms ``(e_x^2, e_x e_y)/l`` of
-    the segment r0 -> r1."""
+    the segment r0 -> r1.  Those of r1 -> r0 are exactly ``(-r0 x r1, l, ...)``: IEEE
+    subtraction is antisymmetric, so a reversed segment needs no second evaluation."""
     ex = x1 - x0
     ey = y1 - y0
     length = np.sqrt(ex * ex + ey * ey)
     return x0 * y1 - x1 * y0, length, ex * ex / length, ex * ey / length
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _changed_cell(area, perimeter, q_edge, c, old, new):
-    """Area, perimeter and edge tensor (Q_xx, Q_xy) of cell ``c`` once the boundary path
-    whose segment sums are ``old`` (shoelace, length, S_xx, S_xy) is replaced by the path
-    with sums ``new`` between the same end points."""
-    a = area[c] + 0.5 * (new[0] - old[0])
-    p = perimeter[c] + new[1] - old[1]
-    sxx = (q_edge[c, 0] + 0.5) * perimeter[c] + new[2] - old[2]
-    sxy = q_edge[c, 1] * perimeter[c] + new[3] - old[3]
+@njit(cache=True, error_model="numpy")
+def _reversed(seg):
+    """The sums of :func:`_segment` for the segment run backwards."""
+    return -seg[0], seg[1], seg[2], seg[3]
+
+
+@njit(cache=True, error_model="numpy")
+def _add(total, seg):
+    """Path sums (shoelace, length, S_xx, S_xy) extended by one segment."""
+    return total[0] + seg[0], total[1] + seg[1], total[2] + seg[2], total[3] + seg[3]
+
+
+#: The path sums of a path with no segment yet.
+_EMPTY = (0.0, 0.0, 0.0, 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _changed_cell(cell, old, new):
+    """Area, perimeter and edge tensor (Q_xx, Q_xy) of a cell given as (A, P, Q_xx, Q_xy)
+    once the boundary path whose segment sums are ``old`` (shoelace, length, S_xx, S_xy)
+    is replaced by the path with sums ``new`` between the same end points."""
+    a = cell[0] + 0.5 * (new[0] - old[0])
+    p = cell[1] + new[1] - old[1]
+    sxx = (cell[2] + 0.5) * cell[1] + new[2] - old[2]
+    sxy = cell[3] * cell[1] + new[3] - old[3]
     return a, p, sxx / p - 0.5, sxy / p
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _path_sums(xs, ys, n, out):
-    """Segment sums (shoelace, length, S_xx, S_xy) of the path through the first ``n``
-    points of ``xs, ys``."""
-    out[:] = 0.0
-    for i in range(n - 1):
-        c, l, sxx, sxy = _segment(xs[i], ys[i], xs[i + 1], ys[i + 1])
-        out[0] += c
-        out[1] += l
-        out[2] += sxx
-        out[3] += sxy
+@njit(cache=True, error_model="numpy")
+def _cell_load(model, cell):
+    """Stress ``K_A (A - A0) I - beta Q`` as (xx, xy, yy) and tension ``K_P (P - P0)`` of a
+    cell given as (A, P, Q_xx, Q_xy); ``model`` is the parameter vector as a tuple."""
+    pressure = model[K_A] * (cell[0] - model[A0])
+    return (pressure - model[BETA] * cell[2], -model[BETA] * cell[3],
+            pressure + model[BETA] * cell[2], model[K_P] * (cell[1] - model[P0]))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _edge_pull(fx, fy, cell_new, left, right, params, ex, ey):
-    """Add to ``(fx, fy)`` the force of one edge (vector ``e``, cells ``left`` and
-    ``right`` by their rows of ``cell_new``: A, P, Q_xx, Q_xy) on its source vertex: the
+@njit(cache=True, error_model="numpy")
+def _edge_pull(fx, fy, left, right, ex, ey, inv):
+    """Add to ``(fx, fy)`` the force of one edge (vector ``e``, inverse length ``inv``,
+    cells ``left`` and ``right`` as their :func:`_cell_load`) on its source vertex: the
     rule of :func:`~vertexflow._kernels.forces.distribute_forces`."""
-    sxx = 0.0
-    sxy = 0.0
-    syy = 0.0
-    tt = 0.0
-    for side in range(2):
-        r = left if side == 0 else right
-        sign = 1.0 if side == 0 else -1.0
-        pressure = params[K_A] * (cell_new[r, 0] - params[A0])
-        sxx += sign * (pressure - params[BETA] * cell_new[r, 2])
-        sxy += sign * (-params[BETA] * cell_new[r, 3])
-        syy += sign * (pressure + params[BETA] * cell_new[r, 2])
-        tt += params[K_P] * (cell_new[r, 1] - params[P0])
-    inv = 1.0 / np.sqrt(ex * ex + ey * ey)
+    sxx = 0.0 + left[0] - right[0]
+    sxy = 0.0 + left[1] - right[1]
+    syy = 0.0 + left[2] - right[2]
+    tt = 0.0 + left[3] + right[3]
     fx += -0.5 * (sxx * ey - sxy * ex) + tt * ex * inv
     fy += -0.5 * (sxy * ey - syy * ex) + tt * ey * inv
     return fx, fy
 
 
 @njit(cache=True, error_model="numpy")
+def _cell_energy(model, a, p):
+    return 0.5 * model[K_A] * (a - model[A0]) ** 2 + 0.5 * model[K_P] * (p - model[P0]) ** 2
+
+
+@njit(cache=True, error_model="numpy")
+def _keeps_flip(rule, length, model, px, py, x, z, w, y, ra, rb, cell1, cell2, cell3, cell4):
+    """The decision of :func:`_trial_in_place` from scalars: the flip direction ``(px,
+    py)``, the points x, z, w, y, a, b relative to the edge midpoint and the four cells as
+    (A, P, Q_xx, Q_xy).  It takes no arrays, so it compiles on its own and LLVM inlines it
+    (numba's own inlining of this much code costs seconds of compilation)."""
+    half = 0.5 * length
+    a2 = (half * px, half * py)
+    b2 = (-half * px, -half * py)
+    xa = _segment(x[0], x[1], ra[0], ra[1])
+    ab = _segment(ra[0], ra[1], rb[0], rb[1])
+    bz = _segment(rb[0], rb[1], z[0], z[1])
+    wb = _segment(w[0], w[1], rb[0], rb[1])
+    ay = _segment(ra[0], ra[1], y[0], y[1])
+    xa2 = _segment(x[0], x[1], a2[0], a2[1])
+    a2z = _segment(a2[0], a2[1], z[0], z[1])
+    wb2 = _segment(w[0], w[1], b2[0], b2[1])
+    b2y = _segment(b2[0], b2[1], y[0], y[1])
+    b2a2 = _segment(b2[0], b2[1], a2[0], a2[1])
+    # (old path, new path) of C1..C4
+    n1 = _changed_cell(cell1, _add(_add(_add(_EMPTY, xa), ab), bz), _add(_add(_EMPTY, xa2), a2z))
+    n2 = _changed_cell(cell2, _add(_add(_add(_EMPTY, wb), _reversed(ab)), ay),
+                       _add(_add(_EMPTY, wb2), b2y))
+    n3 = _changed_cell(cell3, _add(_add(_EMPTY, _reversed(ay)), _reversed(xa)),
+                       _add(_add(_add(_EMPTY, _reversed(b2y)), b2a2), _reversed(xa2)))
+    n4 = _changed_cell(cell4, _add(_add(_EMPTY, _reversed(bz)), _reversed(wb)),
+                       _add(_add(_add(_EMPTY, _reversed(a2z)), _reversed(b2a2)), _reversed(wb2)))
+    for cell in (n1, n2, n3, n4):
+        if not (cell[0] > 0.0 and np.isfinite(cell[0])):
+            return False
+    if rule == ENERGY:
+        e_old = 0.0
+        e_new = 0.0
+        for old, cell in ((cell1, n1), (cell2, n2), (cell3, n3), (cell4, n4)):
+            e_old += _cell_energy(model, old[0], old[1])
+            e_new += _cell_energy(model, cell[0], cell[1])
+        return e_new < e_old
+    # forces on a' (edges to x, z, b') and b' (edges to y, w, a')
+    s1 = _cell_load(model, n1)
+    s2 = _cell_load(model, n2)
+    s3 = _cell_load(model, n3)
+    s4 = _cell_load(model, n4)
+    inv_ab = 1.0 / b2a2[1]
+    fax, fay = _edge_pull(0.0, 0.0, s3, s1, x[0] - a2[0], x[1] - a2[1], 1.0 / xa2[1])
+    fax, fay = _edge_pull(fax, fay, s1, s4, z[0] - a2[0], z[1] - a2[1], 1.0 / a2z[1])
+    fax, fay = _edge_pull(fax, fay, s4, s3, b2[0] - a2[0], b2[1] - a2[1], inv_ab)
+    fbx, fby = _edge_pull(0.0, 0.0, s2, s3, y[0] - b2[0], y[1] - b2[1], 1.0 / b2y[1])
+    fbx, fby = _edge_pull(fbx, fby, s4, s2, w[0] - b2[0], w[1] - b2[1], 1.0 / wb2[1])
+    fbx, fby = _edge_pull(fbx, fby, s3, s4, a2[0] - b2[0], a2[1] - b2[1], inv_ab)
+    return (fbx - fax) * (b2[0] - a2[0]) + (fby - fay) * (b2[1] - a2[1]) > 0.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, rule, h, length,
-                    params, area, perimeter, q_edge, cells, scratch, cell_new):
+                    params, area, perimeter, q_edge, c1, c2, c3, c4):
     """Whether ``rule`` (lengthening or energy) keeps the flip of ``h`` to ``length``,
     for the edge shape tensor, computed without touching the mesh.
 
@@ -402,78 +514,39 @@ def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, r
     b to ``b' = m - (length/2) p``; see the figure of the module docstring):
     C1 ``x a b z -> x a' z``, C2 ``w b a y -> w b' y``, C3 ``y a x -> y b' a' x`` and
     C4 ``z b w -> z a' b' w``.  The new areas, perimeters and edge tensors of the four
-    cells follow from the old ones and the segment sums of the old and new paths; the
-    forces on a' and b' from the three edges at each.  Gives the same answer as making the
-    flip and measuring (:func:`t1_sweep` does that for the inertia shape tensors).
+    cells follow from the old ones and the segment sums of the old and new paths (ten
+    distinct segments, each evaluated once); the forces on a' and b' from the three edges
+    at each (:func:`_keeps_flip`).  Gives the same answer as making the flip and measuring
+    (:func:`t1_sweep` does that for the inertia shape tensors).
     """
     t = he_twin[h]
     a = he_src[h]
     b = he_tgt[h]
-    p1 = he_prev[h]
-    n1 = he_next[h]
-    p2 = he_prev[t]
-    n2 = he_next[t]
-    mx, my, px, py = _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)
-    # points relative to the midpoint: 0 x, 1 z, 2 y, 3 w, 4 a, 5 b, 6 a', 7 b'
-    xs = scratch[0]
-    ys = scratch[1]
-    for k, v in enumerate((he_src[p1], he_tgt[n1], he_tgt[n2], he_src[p2], a, b)):
-        xs[k], ys[k] = min_image(positions[v, 0] - mx, positions[v, 1] - my, box)
-    half = 0.5 * length
-    xs[6] = half * px
-    ys[6] = half * py
-    xs[7] = -half * px
-    ys[7] = -half * py
-    old = scratch[2, :4]
-    new = scratch[3, :4]
-    px_ = scratch[4]
-    py_ = scratch[5]
-    # (old path, new path) of C1..C4 as point indices, -1 ends a path
-    paths = ((0, 4, 5, 1), (0, 6, 1, -1), (3, 5, 4, 2), (3, 7, 2, -1),
-             (2, 4, 0, -1), (2, 7, 6, 0), (1, 5, 3, -1), (1, 6, 7, 3))
-    e_old = 0.0
-    e_new = 0.0
-    for k in range(4):
-        for which in range(2):
-            path = paths[2 * k + which]
-            n = 0
-            for i in path:
-                if i >= 0:
-                    px_[n] = xs[i]
-                    py_[n] = ys[i]
-                    n += 1
-            _path_sums(px_, py_, n, old if which == 0 else new)
-        c = cells[k]
-        cell_new[k, 0], cell_new[k, 1], cell_new[k, 2], cell_new[k, 3] = _changed_cell(
-            area, perimeter, q_edge, c, old, new)
-        if not (cell_new[k, 0] > 0.0 and np.isfinite(cell_new[k, 0])):
-            return False
-        e_old += 0.5 * params[K_A] * (area[c] - params[A0]) ** 2 \
-            + 0.5 * params[K_P] * (perimeter[c] - params[P0]) ** 2
-        e_new += 0.5 * params[K_A] * (cell_new[k, 0] - params[A0]) ** 2 \
-            + 0.5 * params[K_P] * (cell_new[k, 1] - params[P0]) ** 2
-    if rule == ENERGY:
-        return e_new < e_old
-    # forces on a' (edges to x, z, b') and b' (edges to y, w, a'); rows: 0 C1 .. 3 C4
-    fax, fay = _edge_pull(0.0, 0.0, cell_new, 2, 0, params, xs[0] - xs[6], ys[0] - ys[6])
-    fax, fay = _edge_pull(fax, fay, cell_new, 0, 3, params, xs[1] - xs[6], ys[1] - ys[6])
-    fax, fay = _edge_pull(fax, fay, cell_new, 3, 2, params, xs[7] - xs[6], ys[7] - ys[6])
-    fbx, fby = _edge_pull(0.0, 0.0, cell_new, 1, 2, params, xs[2] - xs[7], ys[2] - ys[7])
-    fbx, fby = _edge_pull(fbx, fby, cell_new, 3, 1, params, xs[3] - xs[7], ys[3] - ys[7])
-    fbx, fby = _edge_pull(fbx, fby, cell_new, 2, 3, params, xs[6] - xs[7], ys[6] - ys[7])
-    return (fbx - fax) * (xs[7] - xs[6]) + (fby - fay) * (ys[7] - ys[6]) > 0.0
+    _, _, px, py, x, z, w, y, ra, rb = _flip_frame(positions, he_src, he_tgt, box, a, b,
+                                                   he_prev[h], he_next[h], he_prev[t], he_next[t])
+    model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
+    return _keeps_flip(rule, length, model, px, py, x, z, w, y, ra, rb,
+                       (area[c1], perimeter[c1], q_edge[c1, 0], q_edge[c1, 1]),
+                       (area[c2], perimeter[c2], q_edge[c2, 0], q_edge[c2, 1]),
+                       (area[c3], perimeter[c3], q_edge[c3, 0], q_edge[c3, 1]),
+                       (area[c4], perimeter[c4], q_edge[c4, 0], q_edge[c4, 1]))
 
 
 @njit(cache=True, error_model="numpy")
-def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges, box,
-             rule, threshold, new_length, params, shape_code,
+def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
+             eligible, box, rule, threshold, new_length, params, shape_code,
              edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre,
              log_edge, log_cells, log_xy, n_logged):
     """Apply the T1 ``rule`` (a code of :data:`T1_RULES`) to every eligible edge shorter
     than ``threshold``; append each flip made to the log.
 
-    ``edges`` lists one half-edge per edge (``Tissue.edges``).  ``edge_len`` and the
-    other geometry arrays hold the geometry at the start of the sweep; the geometry
+    ``edges`` lists one half-edge per edge (``Tissue.edges``).  ``eligible`` (int8, one
+    per half-edge) memoises :func:`can_flip` across sweeps (``UNKNOWN``, ``ELIGIBLE``,
+    ``INELIGIBLE``): it depends on the topology only, so a collapsed edge tested at every
+    step walks its cells once; every flip made forgets the edges of its four cells
+    (:func:`_forget_eligibility`).  Pass zeros for a mesh the memo has not seen.
+
+    ``edge_len`` and the other geometry arrays hold the geometry at the start of the sweep; the geometry
     around every flip (and every tried and undone flip) is brought up to date at once,
     so that the arrays describe the mesh at the end of the sweep and later candidates see
     the moved vertices.  ``params`` and ``shape_code`` are the model's (forces and energy
@@ -488,8 +561,6 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     saved_cell = np.empty(4, dtype=np.int64)
     saved_pos = np.empty((2, 2))
     saved_geo = np.empty((N_LOCAL + 4, 6))
-    scratch = np.empty((6, 8))
-    cell_new = np.empty((4, 4))
     thr2 = threshold * threshold
     bad = -1
     for k in range(edges.shape[0]):
@@ -498,13 +569,17 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         h = edges[k]
         if edge_len[h] >= threshold:
             continue
-        a = he_src[h]
-        b = he_tgt[h]
-        dx, dy = min_image(positions[b, 0] - positions[a, 0], positions[b, 1] - positions[a, 1], box)
+        # edge_vec is current (refreshed around every flip) and equals the minimum image
+        # of r[tgt] - r[src] bit for bit, also for a twin (IEEE negation is exact)
+        dx = edge_vec[h, 0]
+        dy = edge_vec[h, 1]
         length2 = dx * dx + dy * dy
         if length2 >= thr2:
             continue
-        if not can_flip(he_cell, he_next, he_prev, he_twin, h):
+        if eligible[h] == UNKNOWN:
+            ok = can_flip(he_cell, he_next, he_prev, he_twin, h)
+            eligible[h] = ELIGIBLE if ok else INELIGIBLE
+        if eligible[h] == INELIGIBLE:
             continue
         c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
         cells[0] = c1
@@ -517,8 +592,8 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
             length = 2.0 * np.sqrt(length2)
         if tested and shape_code == 0:  # the edge tensor: decide without touching the mesh
             if not _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box,
-                                   rule, h, length, params, area, perimeter, q_edge, cells,
-                                   scratch, cell_new):
+                                   rule, h, length, params, area, perimeter, q_edge, c1, c2,
+                                   c3, c4):
                 continue
             tested = False  # decided: make the flip
         _local_half_edges(he_next, he_prev, he_twin, h, local)
@@ -552,6 +627,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
                 continue
         elif flip_bad >= 0 and bad < 0:
             bad = flip_bad
+        _forget_eligibility(he_next, he_twin, cell_he, cells, eligible)
         log_edge[n_logged] = h
         log_cells[n_logged, 0] = c1
         log_cells[n_logged, 1] = c2
