@@ -53,6 +53,10 @@ RAMP_BETA_START = 0.17    #: activity ramp of Movie S1: first beta
 RAMP_BETA_END = 0.5       #: activity ramp: last beta
 RAMP_DBETA = 0.003        #: activity ramp: beta increment
 RAMP_T_RELAX = 1000.0     #: activity ramp: relaxation time after each increment
+SHAPE_RAMP_BETA_START = 0.1   #: activity ramp of the small systems (Movies S4-S5): first beta
+SHAPE_RAMP_BETA_END = 0.5     #: small-system ramp: last beta
+SHAPE_RAMP_DBETA = 0.004      #: small-system ramp: beta increment
+SHAPE_RAMP_T_RELAX = 20000.0  #: small-system ramp: relaxation time after each increment
 
 
 def frame_every_for(record_every: int) -> int:

@@ -1,10 +1,11 @@
 """The analysis room: one module per analysis, and the table of recorded observables.
 
 :mod:`.hexatic` (Psi_j, psi6), :mod:`.coordination` (vertex clusters, Z), :mod:`.g6`
-(g6(r)), :mod:`.t1_rate` (k_T1), :mod:`.elongation` (q), :mod:`.observables` (what a run
-records).
+(g6(r)), :mod:`.t1_rate` (k_T1), :mod:`.elongation` (q), :mod:`.cell_shape` (L_min, edges per
+cell, theta_M of small systems), :mod:`.observables` (what a run records).
 """
 
+from .cell_shape import cell_corners, edges_per_cell, min_cell_angle, min_edge_length
 from .coordination import Clusters, coordination, vertex_clusters, vertex_coordination
 from .elongation import mean_elongation
 from .g6 import G6, g6
@@ -14,4 +15,5 @@ from .t1_rate import T1RateCounter
 
 __all__ = ["cell_hexatic", "psi6", "g6", "G6", "coordination", "vertex_clusters", "Clusters",
            "vertex_coordination", "mean_elongation", "T1RateCounter", "OBSERVABLES",
-           "Observable", "Observables", "State", "measure", "register", "unregister"]
+           "Observable", "Observables", "State", "measure", "register", "unregister",
+           "min_edge_length", "cell_corners", "edges_per_cell", "min_cell_angle"]

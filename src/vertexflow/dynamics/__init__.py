@@ -2,9 +2,9 @@
 preparation, and protocols that act as updaters."""
 
 from .preparation import PreparationReport, prepare_stress_free
-from .protocols import ActivityRamp, activity_betas
+from .protocols import ActivityRamp, ShapeRamp, activity_betas, shape_ramp
 from .simulation import Simulation
 from .triggers import Periodic, Updater, Writer
 
 __all__ = ["Simulation", "Periodic", "Updater", "Writer", "prepare_stress_free",
-           "PreparationReport", "ActivityRamp", "activity_betas"]
+           "PreparationReport", "ActivityRamp", "activity_betas", "ShapeRamp", "shape_ramp"]

@@ -1,4 +1,5 @@
-"""Protocols as updaters: the activity ramp of Movie S1.
+"""Protocols: the activity ramp of Movie S1 as an updater, and the ramp of the small
+systems (Movies S4-S5) that measures the cell shape at the end of every plateau.
 
 Shearing at a constant rate is not an updater: it acts at every step, so the kernel does
 it (``Simulation.run(..., strain_rate=r)``), which keeps the step loop in numba.  The
@@ -8,9 +9,12 @@ step strain and the quasi-static shear ramp measure as they go and live in
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 
 from .. import defaults
+from ..analysis import edges_per_cell, min_cell_angle, min_edge_length
 from ..errors import ParameterError
 from ..validation import require_integer, require_number
 from .triggers import Periodic, Updater
@@ -59,3 +63,60 @@ class ActivityRamp(Updater):
     def update(self, sim) -> None:
         k = min(sim.step // self.relax_steps, len(self.betas) - 1)
         sim.set_beta(float(self.betas[k]))
+
+
+@dataclass
+class ShapeRamp:
+    """Result of :func:`shape_ramp`: one entry per beta plateau, measured at its end.
+
+    ``q`` mean elongation, ``L_min`` shortest edge (sqrt(A0)), ``edges_per_cell`` mean
+    number of edges longer than the threshold, ``theta_M`` smallest cell angle
+    (degrees), ``Z`` mean cluster coordination, ``n_T1`` flips so far; ``tissues`` the
+    final state of every plateau (copies) if kept.
+    """
+
+    beta: np.ndarray
+    q: np.ndarray
+    L_min: np.ndarray
+    edges_per_cell: np.ndarray
+    theta_M: np.ndarray
+    Z: np.ndarray
+    n_T1: np.ndarray
+    tissues: list = field(default_factory=list, repr=False)
+
+    def to_dict(self) -> dict:
+        """The series as lists (JSON)."""
+        return {k: getattr(self, k).tolist() for k in
+                ("beta", "q", "L_min", "edges_per_cell", "theta_M", "Z", "n_T1")}
+
+
+def shape_ramp(sim, betas, relax_steps: int, threshold: float = defaults.Z_THRESHOLD,
+               writers=(), keep_tissues: bool = False, progress: bool = False) -> ShapeRamp:
+    """The activity ramp of the small systems (supplement Sec. II.C; Movies S4-S5).
+
+    For each beta of ``betas`` in turn (:func:`activity_betas` makes the paper's
+    0.1, 0.104, ..., 0.5): set it, relax ``relax_steps`` steps (the paper's
+    t_relax = 20000 is 2e6 steps of dt = 0.01), then measure q, L_min, the edges per
+    cell and theta_M (:mod:`vertexflow.analysis.cell_shape`, with edges shorter than
+    ``threshold`` counted as vanished) and Z.  ``writers`` receive every record of
+    ``sim`` as in :meth:`~vertexflow.dynamics.Simulation.run`.
+    """
+    betas = np.asarray(betas, dtype=np.float64)
+    if betas.ndim != 1 or betas.size == 0:
+        raise ParameterError(f"betas has shape {betas.shape}; expected a 1-D list of at least "
+                             "one beta (activity_betas(...) makes one)")
+    relax_steps = require_integer("relax_steps", relax_steps, 1)
+    rows = []
+    tissues = []
+    for beta in betas:
+        sim.set_beta(require_number("beta", float(beta)))
+        sim.run(relax_steps, writers=writers, progress=progress)
+        obs = sim.measure()
+        t = sim.tissue
+        geom = sim.model.geometry(t)
+        rows.append((beta, obs["q"], min_edge_length(t, geom), edges_per_cell(t, threshold, geom),
+                     min_cell_angle(t, threshold, geom), obs["Z"], obs["n_T1"]))
+        if keep_tissues:
+            tissues.append(t.copy())
+    cols = [np.array(c) for c in zip(*rows)]
+    return ShapeRamp(*cols, tissues=tissues)

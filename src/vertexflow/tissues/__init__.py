@@ -15,6 +15,7 @@ from ..defaults import N_CELLS
 from ..errors import ParameterError
 from ..validation import lookup
 from .arrays import from_arrays
+from .clusters import four_cell_cluster, four_cell_periodic
 from .lattices import HEX_RADIUS, hexagonal, hexagonal_shape, merge_periodic_points, rhombile
 from .noise import perturb
 from .single import single_cell
@@ -57,6 +58,10 @@ INITS = {
                        "random periodic Voronoi tessellation"),
     "single": Builder(lambda n, seed: single_cell(noise=0.0, seed=seed), False,
                       "one free regular hexagon (no box)", n_cells=1),
+    "four": Builder(lambda n, seed: four_cell_cluster(noise=0.0, seed=seed), False,
+                    "four free regular hexagons in a 2 x 2 cluster (no box)", n_cells=4),
+    "four-periodic": Builder(lambda n, seed: four_cell_periodic(noise=0.0, seed=seed), True,
+                             "the 2 x 2 periodic honeycomb", n_cells=4),
 }
 
 
@@ -66,4 +71,4 @@ def builder(name: str) -> Builder:
 
 
 __all__ = ["Builder", "INITS", "builder", "from_arrays", "hexagonal", "hexagonal_shape",
-           "rhombile", "voronoi", "single_cell", "perturb", "merge_periodic_points", "HEX_RADIUS"]
+           "rhombile", "voronoi", "single_cell", "four_cell_cluster", "four_cell_periodic", "perturb", "merge_periodic_points", "HEX_RADIUS"]

@@ -138,10 +138,11 @@ def rhombile(shape: tuple[int, int] = (18, 18), noise: float = 0.0, seed=None) -
 
 
 def merge_periodic_points(points: np.ndarray, box: Box, tol: float):
-    """Identify points that are periodic images of one another (closer than ``tol``).
+    """Identify points that are periodic images of one another (closer than ``tol``); in a
+    free box (:meth:`Box.free`), points that coincide.
 
     Returns ``(index, positions)``: the merged vertex of every input point and one wrapped
-    position per merged vertex.  Uses a periodic k-d tree and connected components (scipy
+    position per merged vertex.  Uses a (periodic) k-d tree and connected components (scipy
     is imported here, so that ``import vertexflow`` stays fast).
     """
     from scipy.sparse import coo_matrix
@@ -149,7 +150,8 @@ def merge_periodic_points(points: np.ndarray, box: Box, tol: float):
     from scipy.spatial import cKDTree
 
     wrapped = wrapped_into(points, box)
-    tree = cKDTree(np.mod(wrapped, [box.Lx, box.Ly]), boxsize=[box.Lx, box.Ly])
+    tree = (cKDTree(np.mod(wrapped, [box.Lx, box.Ly]), boxsize=[box.Lx, box.Ly]) if box.periodic
+            else cKDTree(wrapped))
     pairs = tree.query_pairs(tol, output_type="ndarray")
     n = len(points)
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
