@@ -221,7 +221,7 @@ def single_cell_equilibrium(beta: float, K_P: float = defaults.K_P, P0: float = 
     Below :func:`beta_1` it is the stress-free regular hexagon.  Above it, the cell's
     Batchelor stress (supplement Sec. II.A) vanishes only if
 
-    .. math:: A = A_0 - \beta / (2 K_A), \qquad K_P P (P - P_0) = \beta A,
+    .. math:: A = A_0 - \\beta / (2 K_A), \\qquad K_P P (P - P_0) = \\beta A,
 
     and the vertex forces balance for every centrally symmetric equiangular hexagon of
     that A and P: a one-parameter family (the angle ``phi``), all members with the same

@@ -29,3 +29,18 @@ def test_hexagonal_refuses_a_count_that_contradicts_the_shape():
         vf.hexagonal(50, shape=(10, 10))
     assert vf.hexagonal(100, shape=(10, 10), seed=1).n_cells == 100
     assert vf.hexagonal(shape=(4, 6), seed=1).n_cells == 24
+
+
+def test_four_cell_systems_have_the_supplements_topology():
+    from vertexflow.tissues import four_cell_cluster, four_cell_periodic
+    cluster = four_cell_cluster(noise=0.0)
+    cluster.validate()
+    assert not cluster.box.periodic and cluster.n_cells == 4
+    assert np.allclose(vf.cell_areas(cluster), 1.0)
+    # 5 shared edges, and one central edge whose both ends join three cells
+    twins = cluster.he_twin[cluster.he_cell >= 0]
+    assert np.count_nonzero(cluster.he_cell[twins] >= 0) == 10
+    assert np.count_nonzero(cluster.vertex_degrees() == 3) == 6
+    periodic = four_cell_periodic(noise=0.0)
+    assert periodic.box.periodic and periodic.n_cells == 4 and periodic.box.area == pytest.approx(4)
+    assert builder("four").n_cells == 4 and builder("four-periodic").periodic
