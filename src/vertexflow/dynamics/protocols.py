@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import defaults
 from ..analysis import edges_per_cell, min_cell_angle, min_edge_length
-from ..errors import ParameterError
+from ..errors import ParameterError, SimulationError
 from ..validation import require_integer, require_number
 from .triggers import Periodic, Updater
 
@@ -72,7 +72,8 @@ class ShapeRamp:
     ``q`` mean elongation, ``L_min`` shortest edge (sqrt(A0)), ``edges_per_cell`` mean
     number of edges longer than the threshold, ``theta_M`` smallest cell angle
     (degrees), ``Z`` mean cluster coordination, ``n_T1`` flips so far; ``tissues`` the
-    final state of every plateau (copies) if kept.
+    final state of every plateau (copies) if kept; ``error`` the message of the blow-up
+    that ended the ramp early (``stop_on_blow_up``), else None.
     """
 
     beta: np.ndarray
@@ -83,6 +84,7 @@ class ShapeRamp:
     Z: np.ndarray
     n_T1: np.ndarray
     tissues: list = field(default_factory=list, repr=False)
+    error: str | None = None
 
     def to_dict(self) -> dict:
         """The series as lists (JSON)."""
@@ -91,7 +93,8 @@ class ShapeRamp:
 
 
 def shape_ramp(sim, betas, relax_steps: int, threshold: float = defaults.Z_THRESHOLD,
-               writers=(), keep_tissues: bool = False, progress: bool = False) -> ShapeRamp:
+               writers=(), keep_tissues: bool = False, stop_on_blow_up: bool = False,
+               progress: bool = False) -> ShapeRamp:
     """The activity ramp of the small systems (supplement Sec. II.C; Movies S4-S5).
 
     For each beta of ``betas`` in turn (:func:`activity_betas` makes the paper's
@@ -106,11 +109,16 @@ def shape_ramp(sim, betas, relax_steps: int, threshold: float = defaults.Z_THRES
         raise ParameterError(f"betas has shape {betas.shape}; expected a 1-D list of at least "
                              "one beta (activity_betas(...) makes one)")
     relax_steps = require_integer("relax_steps", relax_steps, 1)
-    rows = []
-    tissues = []
+    rows, tissues, error = [], [], None
     for beta in betas:
         sim.set_beta(require_number("beta", float(beta)))
-        sim.run(relax_steps, writers=writers, progress=progress)
+        try:
+            sim.run(relax_steps, writers=writers, progress=progress)
+        except SimulationError as exc:
+            if not stop_on_blow_up:
+                raise
+            error = f"beta = {beta:g}: {exc}"
+            break
         obs = sim.measure()
         t = sim.tissue
         geom = sim.model.geometry(t)
@@ -118,5 +126,5 @@ def shape_ramp(sim, betas, relax_steps: int, threshold: float = defaults.Z_THRES
                      min_cell_angle(t, threshold, geom), obs["Z"], obs["n_T1"]))
         if keep_tissues:
             tissues.append(t.copy())
-    cols = [np.array(c) for c in zip(*rows)]
-    return ShapeRamp(*cols, tissues=tissues)
+    cols = [np.array(c) for c in zip(*rows)] if rows else [np.empty(0)] * 7
+    return ShapeRamp(*cols, tissues=tissues, error=error)
