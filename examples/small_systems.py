@@ -4,7 +4,9 @@ Movies S4-S5).
 Each system is built as ``vertexflow run --init NAME`` builds it (prepared stress-free if
 periodic, then perturbed by the 0.01 vertex noise of ``--seed``), and beta is raised from
 ``--beta-start`` to ``--beta-end`` in steps of ``--dbeta``, relaxing ``--t-relax`` after
-each step (the paper: 0.1 to 0.5, 0.004, 20000) and measuring q, L_min, the edges per cell,
+each step (the paper: 0.1 to 0.5, 0.004, 20000), with a vertex kick of ``--kick`` at the
+start of every plateau (see :func:`vertexflow.dynamics.shape_ramp`: without it the
+isotropic state survives past beta_1), and measuring q, L_min, the edges per cell,
 theta_M and Z at the end of every plateau (:func:`vertexflow.dynamics.shape_ramp`).
 Systems: ``single`` (one free cell), ``four`` (a free 2 x 2 cluster), ``four-periodic``
 (the 2 x 2 periodic honeycomb) and ``sheet`` (a hexagonal sheet of ``--sheet-cells``,
@@ -38,7 +40,7 @@ SYSTEMS = {"single": ("single", 1), "four": ("four", 4), "four-periodic": ("four
            "sheet": ("hexagonal", None)}
 
 
-def run_ramp(system: str, seed: int, betas, t_relax: float, cells: int) -> dict:
+def run_ramp(system: str, seed: int, betas, t_relax: float, cells: int, kick: float) -> dict:
     import vertexflow as vf
     from vertexflow.dynamics import shape_ramp
     from vertexflow.runner import prepared_tissue, simulation_from_config
@@ -49,8 +51,8 @@ def run_ramp(system: str, seed: int, betas, t_relax: float, cells: int) -> dict:
                           record_every=relax_steps)
     tissue, _ = prepared_tissue(config)
     start = time.perf_counter()
-    ramp = shape_ramp(simulation_from_config(tissue, config), betas, relax_steps,
-                      stop_on_blow_up=True)
+    ramp = shape_ramp(simulation_from_config(tissue, config), betas, relax_steps, kick=kick,
+                      seed=seed, stop_on_blow_up=True)
     return {"system": system, "seed": seed, "ramp": ramp, "seconds": time.perf_counter() - start}
 
 
@@ -73,6 +75,8 @@ def main() -> None:
     parser.add_argument("--t-relax", type=float, default=20000.0)
     parser.add_argument("--sheet-cells", type=int, default=100)
     parser.add_argument("--sheet-t-relax", type=float, default=1000.0)
+    parser.add_argument("--kick", type=float, default=1e-3,
+                        help="vertex noise added at the start of every plateau (default 1e-3)")
     parser.add_argument("--jobs", type=int, default=1)
     args = parser.parse_args()
 
@@ -81,7 +85,8 @@ def main() -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     betas = activity_betas(args.beta_start, args.beta_end, args.dbeta)
-    jobs = [(s, seed, betas, args.sheet_t_relax if s == "sheet" else args.t_relax, args.sheet_cells)
+    jobs = [(s, seed, betas, args.sheet_t_relax if s == "sheet" else args.t_relax, args.sheet_cells,
+             args.kick)
             for s in args.systems for seed in args.seeds]
     results = []
     with open(out / "ramps.csv", "w", newline="") as f, \

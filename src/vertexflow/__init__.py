@@ -14,6 +14,7 @@ The package is one room per concept, imports pointing down only::
     analysis/   one module per analysis, and the table of recorded observables
     dynamics/   the run loop with writers and updaters, stress-free preparation, protocols
     rheology    step shear and shear ramp
+    theory      the paper's single-cell and mean-field theory (closed forms)
     io/         trajectory files, exports (ParaView)
     plot/       pictures, observable series, movies
     config, runner   run parameters; runs from parameters to files
@@ -29,14 +30,16 @@ from ._version import __version__
 from .analysis import (OBSERVABLES, Observable, T1RateCounter, cell_hexatic, coordination, g6,
                        psi6, vertex_clusters)
 from .config import RunConfig
-from .dynamics import ActivityRamp, Periodic, Simulation, prepare_stress_free
+from . import theory
+from .dynamics import ActivityRamp, Periodic, ShapeRamp, Simulation, prepare_stress_free, shape_ramp
 from .errors import MeshError, ParameterError, SimulationError, TrajectoryError, VertexflowError
 from .io import Trajectory, TrajectoryWriter, open_trajectory
 from .mesh import (SHAPE_TENSORS, Box, Tissue, cell_areas, cell_centres, cell_perimeters,
                    compute_geometry, elongation, shape_tensors)
 from .physics import VertexModel, cell_stress, forces_from_cell_stress, t1_flip, tissue_stress
 from .runner import resume_run, start_run
-from .tissues import from_arrays, hexagonal, perturb, rhombile, single_cell, voronoi
+from .tissues import (four_cell_cluster, four_cell_periodic, from_arrays, hexagonal, perturb,
+                      rhombile, single_cell, voronoi)
 
 #: Names imported on first use: name -> module (heavy optional parts).
 _LAZY = {
@@ -58,6 +61,7 @@ def __getattr__(name):
 __all__ = [
     "Box", "Tissue", "VertexModel", "Simulation", "RunConfig", "Periodic", "ActivityRamp",
     "hexagonal", "voronoi", "single_cell", "rhombile", "from_arrays", "perturb",
+    "four_cell_cluster", "four_cell_periodic", "shape_ramp", "ShapeRamp", "theory",
     "cell_areas", "cell_perimeters", "cell_centres", "shape_tensors", "elongation",
     "compute_geometry", "SHAPE_TENSORS", "forces_from_cell_stress", "cell_stress",
     "tissue_stress", "psi6", "cell_hexatic", "coordination", "vertex_clusters", "g6",

@@ -91,7 +91,7 @@ def beta_1(K_P: float = defaults.K_P, P0: float = defaults.P0, K_A: float = defa
     beta_1 = 8 sqrt 3 K_P (1 - P0 / (6 R_h)) = K_P P_h (P_h - P0) / A_h with the
     stress-free hexagon of :func:`stress_free_hexagon`; 0.198681 for K_P = 0.02, P0 = 1.
     ``exact=False``: its incompressible limit, main text Eq. 7,
-    beta_1 = K_P P0* (P0* - P0); 0.202678 for the same parameters.
+    beta_1 = K_P P0* (P0* - P0); 0.202680 for the same parameters.
     """
     h = stress_free_hexagon(K_P, P0, K_A, A0, exact=exact)
     return float(K_P * h.perimeter * (h.perimeter - P0) / h.area)

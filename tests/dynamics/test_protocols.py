@@ -52,3 +52,41 @@ def test_activity_ramp_command_and_its_old_name(tmp_path, capsys, command):
 def test_activity_ramp_help_names_the_old_name_as_an_alias(capsys):
     code, out, _ = run_cli(capsys, "--help")
     assert code == 0 and "activity-ramp" in out and "alias kept for one release" in out
+
+
+# ---------------------------------------------------------------------- shape_ramp
+def test_shape_ramp_kick_lets_a_regular_cell_leave_the_unstable_hexagon():
+    from vertexflow import theory
+    from vertexflow.dynamics import shape_ramp
+
+    def ramp(kick):
+        sim = vf.Simulation(vf.single_cell(noise=0.0), vf.VertexModel(beta=0.1),
+                            record_every=400_000)
+        return shape_ramp(sim, [0.23], 400_000, kick=kick, seed=1)
+
+    assert ramp(0.0).q[0] < 1e-9  # regular to round-off, although beta > beta_1
+    kicked = ramp(1e-3)
+    assert kicked.q[0] == pytest.approx(theory.single_cell_equilibrium(0.23).q, abs=1e-4)
+    assert kicked.beta.tolist() == [0.23] and kicked.edges_per_cell[0] == 6 and kicked.error is None
+
+
+def test_shape_ramp_refuses_bad_input():
+    from vertexflow.dynamics import shape_ramp
+
+    sim = vf.Simulation(vf.single_cell(), vf.VertexModel())
+    with pytest.raises(vf.ParameterError, match="kick = -1"):
+        shape_ramp(sim, [0.2], 10, kick=-1)
+    with pytest.raises(vf.ParameterError, match="expected a 1-D list"):
+        shape_ramp(sim, [], 10)
+
+
+def test_shape_ramp_stops_at_a_blow_up_only_when_asked():
+    from vertexflow.dynamics import shape_ramp
+
+    def sim():  # beta = 5 drives A = A0 - beta/2 below zero: the cell inverts
+        return vf.Simulation(vf.single_cell(seed=1), vf.VertexModel(), record_every=10_000)
+
+    with pytest.raises(vf.SimulationError, match="inverted"):
+        shape_ramp(sim(), [0.1, 5.0], 50_000)
+    stopped = shape_ramp(sim(), [0.1, 5.0, 0.1], 50_000, stop_on_blow_up=True)
+    assert stopped.beta.tolist() == [0.1] and stopped.error.startswith("beta = 5: the run blew up")

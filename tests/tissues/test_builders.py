@@ -44,3 +44,19 @@ def test_four_cell_systems_have_the_supplements_topology():
     periodic = four_cell_periodic(noise=0.0)
     assert periodic.box.periodic and periodic.n_cells == 4 and periodic.box.area == pytest.approx(4)
     assert builder("four").n_cells == 4 and builder("four-periodic").periodic
+
+
+def test_rhombile_crystal_keeps_its_six_fold_vertices_and_order_at_beta_0_3():
+    crystal = vf.rhombile((4, 4))
+    crystal.validate()
+    six = np.flatnonzero(crystal.vertex_degrees() == 6)
+    assert six.size == 16
+    model = vf.VertexModel(beta=0.3)
+    vf.prepare_stress_free(crystal, model)
+    vf.perturb(crystal, 0.01, seed=1)
+    before = vf.Simulation(crystal, model).measure()
+    after = vf.Simulation(crystal, model, record_every=20_000).run(20_000)
+    crystal.validate()
+    np.testing.assert_array_equal(np.flatnonzero(crystal.vertex_degrees() == 6), six)
+    assert after["psi6"] == pytest.approx(before["psi6"], abs=0.05) and after["psi6"] > 0.95
+    assert after["Z"] == pytest.approx(before["Z"], abs=0.05) and after["Z"] == pytest.approx(4)

@@ -15,6 +15,7 @@ import numpy as np
 
 from .. import defaults
 from ..analysis import edges_per_cell, min_cell_angle, min_edge_length
+from ..tissues import perturb
 from ..errors import ParameterError, SimulationError
 from ..validation import require_integer, require_number
 from .triggers import Periodic, Updater
@@ -93,12 +94,14 @@ class ShapeRamp:
 
 
 def shape_ramp(sim, betas, relax_steps: int, threshold: float = defaults.Z_THRESHOLD,
-               writers=(), keep_tissues: bool = False, stop_on_blow_up: bool = False,
-               progress: bool = False) -> ShapeRamp:
+               kick: float = 0.0, seed=None, writers=(), keep_tissues: bool = False,
+               stop_on_blow_up: bool = False, progress: bool = False) -> ShapeRamp:
     """The activity ramp of the small systems (supplement Sec. II.C; Movies S4-S5).
 
     For each beta of ``betas`` in turn (:func:`activity_betas` makes the paper's
-    0.1, 0.104, ..., 0.5): set it, relax ``relax_steps`` steps (the paper's
+    0.1, 0.104, ..., 0.5): set it, add Gaussian vertex noise of standard deviation
+    ``kick`` (sqrt(A0); drawn by :func:`vertexflow.tissues.perturb` from ``seed`` and
+    the plateau's index), relax ``relax_steps`` steps (the paper's
     t_relax = 20000 is 2e6 steps of dt = 0.01), then measure q, L_min, the edges per
     cell and theta_M (:mod:`vertexflow.analysis.cell_shape`, with edges shorter than
     ``threshold`` counted as vanished) and Z.  ``writers`` receive every record of
@@ -109,9 +112,11 @@ def shape_ramp(sim, betas, relax_steps: int, threshold: float = defaults.Z_THRES
         raise ParameterError(f"betas has shape {betas.shape}; expected a 1-D list of at least "
                              "one beta (activity_betas(...) makes one)")
     relax_steps = require_integer("relax_steps", relax_steps, 1)
+    kick = require_number("kick", kick, minimum=0)
     rows, tissues, error = [], [], None
-    for beta in betas:
+    for k, beta in enumerate(betas):
         sim.set_beta(require_number("beta", float(beta)))
+        perturb(sim.tissue, kick, None if seed is None else [int(seed), k])
         try:
             sim.run(relax_steps, writers=writers, progress=progress)
         except SimulationError as exc:
