@@ -111,7 +111,7 @@ def main() -> None:
             err = v.std(ddof=1) / np.sqrt(len(v)) if len(v) > 1 else (
                 group[0]["G_xy_err"] if k == "G_xy" else 0.0)
             stats[k].append((v.mean(), err))
-            line += f"{v.mean():>8.4f} +- {err:.4f}"[:15].rjust(15) + " "
+            line += f"{v.mean():>7.4f} +- {err:.4f}".rjust(15) + " "
         print(line)
 
     from matplotlib.figure import Figure

@@ -138,7 +138,8 @@ def G_aff(beta: float, K_P: float = defaults.K_P, P0: float = defaults.P0,
           K_A: float = defaults.K_A, A0: float = defaults.A0, exact: bool = True) -> float:
     """Affine shear modulus of an isotropic hexagonal tissue (main text Eq. 6), K_A A0:
 
-    .. math:: G_{\\rm aff} = \\tfrac38 [K_P P (P - P_0) / A - \\beta] = \\tfrac38 (\\beta_1 - \\beta)
+    .. math:: G_{\\rm aff} = \\tfrac38 [K_P P (P - P_0) / A - \\beta]
+              = \\tfrac38 (\\beta_1 - \\beta)
 
     with the hexagon's A and P (the stress-free hexagon for ``exact=True``; A = A0 and
     P = P0* as in the main text for ``exact=False``).  Negative above beta_1, where the
@@ -192,7 +193,8 @@ class CellEquilibrium:
     def polygon(self) -> np.ndarray:
         """Counterclockwise vertices (6, 2) about the origin, the first edge along x."""
         angles = np.deg2rad(60.0 * np.arange(6))
-        steps = np.array(self.pairs * 2)[:, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        steps = np.array(self.pairs * 2)[:, None] * directions
         points = np.vstack([[0.0, 0.0], np.cumsum(steps, axis=0)[:-1]])
         return points - points.mean(axis=0)
 

@@ -18,7 +18,8 @@ def test_theory_prints_the_docs_model_numbers(capsys):
 
 
 def test_theory_json_follows_the_options(capsys):
-    code, out, _ = run_cli(capsys, "theory", "--p0", "2", "--kp", "0.03", "--betas", "0.1", "--json")
+    code, out, _ = run_cli(capsys, "theory", "--p0", "2", "--kp", "0.03", "--betas", "0.1",
+                           "--json")
     data = json.loads(out)
     assert code == 0 and data["params"]["P0"] == 2 and data["params"]["K_P"] == 0.03
     assert data["beta_1"] == pytest.approx(theory.beta_1(K_P=0.03, P0=2.0))
@@ -27,4 +28,5 @@ def test_theory_json_follows_the_options(capsys):
 
 def test_theory_refuses_bad_parameters_in_one_line(capsys):
     code, out, err = run_cli(capsys, "theory", "--kp", "-1")
-    assert code == 2 and err.strip() == "vertexflow: error: K_P = -1.0; expected a finite number > 0"
+    assert code == 2
+    assert err.strip() == "vertexflow: error: K_P = -1.0; expected a finite number > 0"

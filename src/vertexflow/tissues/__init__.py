@@ -71,4 +71,5 @@ def builder(name: str) -> Builder:
 
 
 __all__ = ["Builder", "INITS", "builder", "from_arrays", "hexagonal", "hexagonal_shape",
-           "rhombile", "voronoi", "single_cell", "four_cell_cluster", "four_cell_periodic", "perturb", "merge_periodic_points", "HEX_RADIUS"]
+           "rhombile", "voronoi", "single_cell", "four_cell_cluster", "four_cell_periodic",
+           "perturb", "merge_periodic_points", "HEX_RADIUS"]
