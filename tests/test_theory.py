@@ -89,10 +89,23 @@ def test_short_edges_collapse_to_the_calisson_at_0_2769():
     cell = vf.from_arrays(eq.polygon(), [list(range(6))])
     assert edges_per_cell(cell) == 4 and min_cell_angle(cell) == pytest.approx(60.0, abs=1e-4)
     assert th.single_cell_equilibrium(beta_c - 0.01).n_edges == 6
-    with pytest.raises(vf.ParameterError, match="lost its shortest edges"):
+    with pytest.raises(vf.ParameterError, match="lost its shortest edges.*collapsed_cell"):
         th.single_cell_equilibrium(beta_c + 0.01)
     # the other mirror-symmetric member (phi = pi) keeps its edges longer
     assert th.single_cell_equilibrium(beta_c + 0.01, phi=np.pi).L_min > 0.3
+
+
+@pytest.mark.parametrize("beta", [0.28, 0.30, 0.35])
+def test_the_collapsed_cell_is_a_rhombus_in_equilibrium(beta):
+    rhombus = th.collapsed_cell(beta)
+    cell = vf.from_arrays(rhombus.polygon(), [[0, 1, 2, 3]])
+    assert np.abs(vf.VertexModel(beta=beta).forces(cell)).max() < 1e-12
+    assert min_cell_angle(cell) == pytest.approx(rhombus.theta_M)
+    assert vf.elongation(vf.compute_geometry(cell).q_edge)[0] == pytest.approx(rhombus.q)
+    assert th.collapsed_cell(th.edge_collapse_beta()).theta_M == pytest.approx(60, abs=1e-3)
+    assert th.collapsed_cell(0.30).theta_M == pytest.approx(53.79, abs=0.01)
+    with pytest.raises(vf.ParameterError, match="a rhombus only from the edge collapse"):
+        th.collapsed_cell(0.25)
 
 
 @pytest.mark.parametrize("call, match", [
@@ -118,15 +131,18 @@ def test_single_cell_ramp_follows_theory_and_its_short_edges_vanish_at_0_2769():
     beta_c = th.edge_collapse_beta()
     cell = vf.single_cell(noise=0.0)
     cell.positions[:, 0] *= 1.001
-    betas = [0.21, 0.23, 0.25, 0.27, beta_c - 0.005, beta_c + 0.005]
+    betas = [0.21, 0.23, 0.25, 0.27, beta_c - 0.005, beta_c + 0.005, 0.30]
     ramp = _ramp(cell, betas, 300_000)
-    for k, beta in enumerate(betas[:-1]):
+    for k, beta in enumerate(betas[:-2]):
         eq = th.single_cell_equilibrium(beta)
         assert ramp.q[k] == pytest.approx(eq.q, abs=0.01)
         assert ramp.L_min[k] == pytest.approx(eq.L_min, abs=1e-3)
         assert ramp.edges_per_cell[k] == 6 and ramp.theta_M[k] == pytest.approx(120, abs=0.1)
-    assert ramp.L_min[-2] > 0.01
-    assert ramp.L_min[-1] < 0.002 and ramp.edges_per_cell[-1] == 4 and ramp.theta_M[-1] < 62
+    assert ramp.L_min[-3] > 0.01
+    assert ramp.L_min[-2] < 0.002 and ramp.edges_per_cell[-2] == 4 and ramp.theta_M[-2] < 62
+    rhombus = th.collapsed_cell(0.30)  # past the collapse: the rhombus of that A and P
+    assert ramp.q[-1] == pytest.approx(rhombus.q, abs=0.005)
+    assert ramp.theta_M[-1] == pytest.approx(rhombus.theta_M, abs=0.5)
 
 
 @pytest.mark.parametrize("seed", [3, 4])

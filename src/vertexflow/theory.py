@@ -230,9 +230,9 @@ def single_cell_equilibrium(beta: float, K_P: float = defaults.K_P, P0: float = 
     q = sqrt(1 - 8 sqrt3 A / P^2): 0.215, 0.344, 0.424, 0.483 at beta = 0.21, 0.23, 0.25,
     0.27 for K_P = 0.02, P0 = 1.  ``phi = 0`` (default) is the mirror-symmetric member
     with two short edges and four equal long ones, whose short edges vanish first, at
-    :func:`edge_collapse_beta` (0.2769), leaving the 60-degree calisson (q = 1/2).  A
-    beta at which the chosen member has lost a pair of edges is refused (the shape then
-    depends on the path).
+    :func:`edge_collapse_beta` (0.2769), leaving the 60-degree calisson (q = 1/2); past
+    it the cell is the rhombus of :func:`collapsed_cell`.  A beta at which the chosen
+    member has lost a pair of edges is refused here.
     """
     beta = require_number("beta", beta)
     phi = require_number("phi", phi)
@@ -245,8 +245,51 @@ def single_cell_equilibrium(beta: float, K_P: float = defaults.K_P, P0: float = 
         raise ParameterError(
             f"beta = {beta!r}: this free cell has lost its shortest edges (they vanish at "
             f"beta = {edge_collapse_beta(K_P, P0, K_A, A0):.6f} for phi = 0); its shape then "
-            "depends on the path (docs/theory.md)")
+            "is the rhombus of collapsed_cell(beta) (docs/theory.md)")
     return CellEquilibrium(beta, A, P, tuple(max(x, 0.0) for x in pairs))
+
+
+@dataclass(frozen=True)
+class Rhombus:
+    """The free cell past the edge collapse (:func:`collapsed_cell`): a rhombus of side
+    P/4 (sqrt(A0)) and acute angle ``theta_M`` (degrees), with edge-tensor elongation
+    q = cos(theta_M)."""
+
+    beta: float
+    area: float
+    perimeter: float
+    theta_M: float
+
+    @property
+    def q(self) -> float:
+        return float(np.cos(np.radians(self.theta_M)))
+
+    def polygon(self) -> np.ndarray:
+        """Counterclockwise vertices (4, 2) about the origin, the long diagonal along y."""
+        side, half = self.perimeter / 4.0, np.radians(self.theta_M) / 2.0
+        w, h = side * np.sin(half), side * np.cos(half)
+        return np.array([[0.0, -h], [w, 0.0], [0.0, h], [-w, 0.0]])
+
+
+def collapsed_cell(beta: float, K_P: float = defaults.K_P, P0: float = defaults.P0,
+                   K_A: float = defaults.K_A, A0: float = defaults.A0) -> Rhombus:
+    """The free cell after its two short edges have vanished (beta >= the edge collapse).
+
+    The zero-stress conditions still fix A = A0 - beta/(2 K_A) and K_P P (P - P0) =
+    beta A, and a rhombus of that area and perimeter has sin(theta_M) = 16 A / P^2:
+    60 degrees (the calisson) at the collapse, 53.8 at beta = 0.30 for K_P = 0.02,
+    P0 = 1.  (The collapsed vertices meet along an edge of zero length, whose direction
+    is free, so the rhombus balances its forces.)  The paper reports theta_M of about 60
+    degrees at beta of about 0.3 instead (supplement Sec. II.C).
+    """
+    beta = require_number("beta", beta)
+    K_P, P0, K_A, A0 = _params(K_P, P0, K_A, A0)
+    collapse = edge_collapse_beta(K_P, P0, K_A, A0)
+    if beta < collapse or beta >= 2.0 * K_A * A0:
+        raise ParameterError(f"beta = {beta!r}; the free cell is a rhombus only from the edge "
+                             f"collapse at {collapse:.6f} up to 2 K_A A0 = {2 * K_A * A0:g}")
+    A, P, _ = _elongated_branch(beta, K_P, P0, K_A, A0)
+    return Rhombus(beta, A, P, float(np.degrees(np.arcsin(min(16.0 * A / P ** 2, 1.0)))))
 
 
 def edge_collapse_beta(K_P: float = defaults.K_P, P0: float = defaults.P0,
@@ -270,7 +313,7 @@ def table(K_P: float = defaults.K_P, P0: float = defaults.P0, K_A: float = defau
     """Every number of this module for one parameter set, as a dict of plain floats
     (what ``vertexflow theory`` prints): the stress-free hexagon, beta_1 (exact and
     incompressible), G_aff and 2/3 G_aff at beta = 0, the edge collapse, and q_min and
-    the single-cell equilibrium at each of ``betas`` below the collapse."""
+    the free cell (phi = 0 below the collapse, the rhombus past it) at each of ``betas``."""
     K_P, P0, K_A, A0 = _params(K_P, P0, K_A, A0)
     h = stress_free_hexagon(K_P, P0, K_A, A0)
     kw = dict(K_P=K_P, P0=P0, K_A=K_A, A0=A0)
@@ -278,11 +321,13 @@ def table(K_P: float = defaults.K_P, P0: float = defaults.P0, K_A: float = defau
     rows = []
     for b in betas:
         b = require_number("beta", b)
-        eq = single_cell_equilibrium(b, **kw) if b <= collapse else None
+        eq = (single_cell_equilibrium(b, **kw) if b <= collapse
+              else collapsed_cell(b, **kw) if b < 2.0 * K_A * A0 else None)
         rows.append({"beta": b, "q_min": q_min(b, **kw),
                      "q_min_incompressible": q_min(b, exact=False, **kw),
                      "q_equilibrium": None if eq is None else eq.q,
-                     "short_edge": None if eq is None else eq.L_min})
+                     "short_edge": None if eq is None else getattr(eq, "L_min", 0.0),
+                     "theta_M": None if eq is None else eq.theta_M})
     return {
         "params": kw, "P0_star": p0_star(A0), "R_h": h.R, "A_h": h.area, "P_h": h.perimeter,
         "beta_1": beta_1(**kw), "beta_1_incompressible": beta_1(exact=False, **kw),

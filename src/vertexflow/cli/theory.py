@@ -12,8 +12,8 @@ def add_parsers(sub) -> dict:
     cmd = sub.add_parser(
         "theory", help="the single-cell and mean-field theory: R_h, beta_1, E_eff, q_min, G_aff",
         description="Print the stress-free hexagon, beta_1 (exact and incompressible), G_aff, "
-                    "the free cell's equilibrium q and edge collapse, and q_min of E_eff at "
-                    "--betas (docs/theory.md).")
+                    "the free cell's edge collapse, and at --betas its equilibrium q, shortest "
+                    "edge and smallest angle and q_min of E_eff (docs/theory.md).")
     cmd.add_argument("--p0", dest="P0", type=float, default=defaults.P0,
                      help=f"preferred perimeter P0 in sqrt(A0) (default {defaults.P0:g})")
     cmd.add_argument("--kp", dest="K_P", type=float, default=defaults.K_P,
@@ -51,9 +51,10 @@ def cmd_theory(args) -> int:
             ("edge collapse of the free cell, beta", t["edge_collapse_beta"])]
     for name, value in rows:
         print(f"  {name:<50} {value:.6f}")
-    print(f"\n  {'beta':>8} {'q (free cell)':>14} {'L_min (phi=0)':>14} {'q_min':>10} "
-          f"{'q_min (incompr.)':>17}")
+    print(f"\n  {'beta':>8} {'q (free cell)':>14} {'L_min (phi=0)':>14} {'theta_M':>8} "
+          f"{'q_min':>10} {'q_min (incompr.)':>17}")
     for r in t["betas"]:
+        theta = "-" if r["theta_M"] is None else f"{r['theta_M']:.2f}"
         print(f"  {r['beta']:>8.4f} {_fmt(r['q_equilibrium']):>14} {_fmt(r['short_edge']):>14} "
-              f"{r['q_min']:>10.6f} {r['q_min_incompressible']:>17.6f}")
+              f"{theta:>8} {r['q_min']:>10.6f} {r['q_min_incompressible']:>17.6f}")
     return 0
