@@ -34,12 +34,13 @@ COLUMNS = ("cells", "beta", "seed", "steps", "k_T1", "q", "Z", "n_T1", "seconds"
 DEFAULT_BETAS = (0.0, 0.0005, 0.001, 0.002, 0.005, 0.01, 0.02, 0.05)
 
 
-def run_point(cells: int, beta: float, seed: int, steps: int, average: int, p0: float) -> dict:
+def run_point(cells: int, beta: float, seed: int, steps: int, average: int, p0: float,
+              t1_rule: str) -> dict:
     import vertexflow as vf
     from vertexflow.runner import prepared_tissue, simulation_from_config
 
     start = time.perf_counter()
-    config = vf.RunConfig(cells=cells, beta=beta, P0=p0, seed=seed, steps=steps)
+    config = vf.RunConfig(cells=cells, beta=beta, P0=p0, seed=seed, steps=steps, t1_rule=t1_rule)
     tissue, _ = prepared_tissue(config)
     sim = simulation_from_config(tissue, config)
     records = [sim.run(config.record_every) for _ in range(steps // config.record_every)]
@@ -58,6 +59,8 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=100_000)
     parser.add_argument("--average", type=int, default=50_000)
     parser.add_argument("--p0", type=float, default=4.2)
+    parser.add_argument("--t1-rule", default="lengthening",
+                        help="T1 rule (default lengthening); use one --out per rule")
     parser.add_argument("--jobs", type=int, default=1)
     args = parser.parse_args()
 
@@ -69,7 +72,8 @@ def main() -> None:
         with table.open() as f:
             done = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
     have = {(int(r["cells"]), r["beta"], int(r["seed"]), int(r["steps"])) for r in done}
-    todo = [(n, b, s, args.steps, args.average, args.p0) for n in args.cells for b in args.betas
+    todo = [(n, b, s, args.steps, args.average, args.p0, args.t1_rule)
+            for n in args.cells for b in args.betas
             for s in args.seeds if (n, b, s, args.steps) not in have]
     with table.open("a", newline="") as f, ProcessPoolExecutor(max_workers=args.jobs) as pool:
         writer = csv.DictWriter(f, fieldnames=COLUMNS)
@@ -106,7 +110,8 @@ def main() -> None:
         ax.set_ylabel(label)
     axes[0].set_yscale("log")
     axes[0].legend(fontsize=7)
-    fig.suptitle(f"P0 = {args.p0:g}, hexagonal start, {args.steps} steps, mean of the last "
+    fig.suptitle(f"P0 = {args.p0:g}, hexagonal start, T1 rule {args.t1_rule}, {args.steps} "
+                 f"steps, mean of the last "
                  f"{args.average}; k_T1 = 0 drawn at 1e-7", fontsize=9)
     fig.tight_layout()
     fig.savefig(out / "thresholdless.png", dpi=110)
