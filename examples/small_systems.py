@@ -35,6 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
+from vertexflow import defaults
+
 FIELDS = ("beta", "q", "L_min", "edges_per_cell", "theta_M", "Z", "n_T1")
 SYSTEMS = {"single": ("single", 1), "four": ("four", 4), "four-periodic": ("four-periodic", 4),
            "sheet": ("hexagonal", None)}
@@ -46,7 +48,7 @@ def run_ramp(system: str, seed: int, betas, t_relax: float, cells: int, kick: fl
     from vertexflow.runner import prepared_tissue, simulation_from_config
 
     init, n = SYSTEMS[system]
-    relax_steps = int(round(t_relax / 0.01))
+    relax_steps = int(round(t_relax / defaults.DT))
     config = vf.RunConfig(init=init, cells=n or cells, beta=float(betas[0]), seed=seed,
                           record_every=relax_steps)
     tissue, _ = prepared_tissue(config)
@@ -69,10 +71,10 @@ def main() -> None:
     parser.add_argument("--out", default="small_systems")
     parser.add_argument("--systems", nargs="+", default=list(SYSTEMS), choices=list(SYSTEMS))
     parser.add_argument("--seeds", nargs="+", type=int, default=[1])
-    parser.add_argument("--beta-start", type=float, default=0.1)
-    parser.add_argument("--beta-end", type=float, default=0.5)
-    parser.add_argument("--dbeta", type=float, default=0.004)
-    parser.add_argument("--t-relax", type=float, default=20000.0)
+    parser.add_argument("--beta-start", type=float, default=defaults.SHAPE_RAMP_BETA_START)
+    parser.add_argument("--beta-end", type=float, default=defaults.SHAPE_RAMP_BETA_END)
+    parser.add_argument("--dbeta", type=float, default=defaults.SHAPE_RAMP_DBETA)
+    parser.add_argument("--t-relax", type=float, default=defaults.SHAPE_RAMP_T_RELAX)
     parser.add_argument("--sheet-cells", type=int, default=100)
     parser.add_argument("--sheet-t-relax", type=float, default=1000.0)
     parser.add_argument("--kick", type=float, default=1e-3,

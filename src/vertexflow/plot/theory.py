@@ -4,7 +4,8 @@
 any number of :class:`~vertexflow.dynamics.ShapeRamp` results, with the curves of
 :mod:`vertexflow.theory`: the free cell's equilibrium q (the same for the whole family of
 equilibria) and its shortest edge (from the mirror-symmetric member phi = 0, whose edges
-vanish first, to phi = pi), the mean-field q_min, beta_1 and the edge collapse.
+vanish first, to phi = pi), the rhombus past the collapse, the mean-field q_min, beta_1
+and the edge collapse.
 """
 
 from __future__ import annotations
@@ -16,13 +17,18 @@ from ..errors import ParameterError
 
 
 def theory_curves(K_P: float, P0: float, K_A: float = 1.0, A0: float = 1.0, n: int = 400) -> dict:
-    """The theory's curves on a beta grid from 0.1 to the edge collapse (arrays)."""
+    """The theory's curves (arrays): the equiangular family on a beta grid from 0.1 to the
+    edge collapse, and the collapsed rhombus from there to 0.5."""
     kw = dict(K_P=K_P, P0=P0, K_A=K_A, A0=A0)
     collapse = theory.edge_collapse_beta(**kw)
     beta = np.linspace(0.1, collapse, n)
     eq0 = [theory.single_cell_equilibrium(b, **kw) for b in beta]
     eq_pi = [theory.single_cell_equilibrium(b, phi=np.pi, **kw) for b in beta]
+    past = np.linspace(collapse, 0.5, n // 2)
+    rhombi = [theory.collapsed_cell(b, **kw) for b in past]
     return {"beta": beta, "collapse": collapse, "beta_1": theory.beta_1(**kw),
+            "beta_rhombus": past, "q_rhombus": np.array([r.q for r in rhombi]),
+            "theta_rhombus": np.array([r.theta_M for r in rhombi]),
             "q": np.array([e.q for e in eq0]), "L_min_0": np.array([e.L_min for e in eq0]),
             "L_min_pi": np.array([e.L_min for e in eq_pi]),
             "q_min": np.array([theory.q_min(b, **kw) for b in beta]),
@@ -45,6 +51,9 @@ def plot_shape_ramps(ramps: dict, K_P: float = 0.02, P0: float = 1.0, fig=None):
     ax[0].plot(c["beta"], c["q_min"], "k--", lw=1, label=r"$q_{\min}$ of $E_{\rm eff}$")
     ax[0].plot(c["beta"], c["q_min_incompressible"], "k:", lw=1,
                label=r"$q_{\min}$, incompressible $\beta_1$")
+    ax[0].plot(c["beta_rhombus"], c["q_rhombus"], "k-", lw=1, label="free cell past the collapse")
+    ax[3].plot(np.r_[c["beta"], c["beta_rhombus"]], np.r_[np.full(len(c["beta"]), 120.0),
+               c["theta_rhombus"]], "k-", lw=1.5, label="free cell (theory)")
     ax[1].fill_between(c["beta"], c["L_min_0"], c["L_min_pi"], color="0.85",
                        label=r"free cell equilibria ($\phi = 0 \ldots \pi$)")
     ax[1].plot(c["beta"], c["L_min_0"], "k-", lw=1.5, label=r"$\phi = 0$ (theory)")
@@ -64,8 +73,8 @@ def plot_shape_ramps(ramps: dict, K_P: float = 0.02, P0: float = 1.0, fig=None):
     ax[1].set_ylabel(r"$L_{\min}$ ($\sqrt{A_0}$)")
     ax[2].set_ylabel("edges per cell")
     ax[3].set_ylabel(r"$\theta_M$ (degrees)")
-    ax[0].legend(fontsize=7)
-    ax[1].legend(fontsize=7)
+    for a in ax[[0, 1, 3]]:
+        a.legend(fontsize=7)
     fig.suptitle(rf"activity ramps, $K_P = {K_P:g}$, $P_0 = {P0:g}$; dotted: $\beta_1$, "
                  "dashed: edge collapse of the free cell", fontsize=9)
     fig.tight_layout()
