@@ -96,16 +96,25 @@ def test_short_edges_collapse_to_the_calisson_at_0_2769():
 
 
 @pytest.mark.parametrize("beta", [0.28, 0.30, 0.35])
-def test_the_collapsed_cell_is_a_rhombus_in_equilibrium(beta):
-    rhombus = th.collapsed_cell(beta)
-    cell = vf.from_arrays(rhombus.polygon(), [[0, 1, 2, 3]])
+@pytest.mark.parametrize("ratio", [1.0, 1.2, 1.5])
+def test_the_collapsed_cell_is_a_parallelogram_in_equilibrium(beta, ratio):
+    cell_eq = th.collapsed_cell(beta, ratio=ratio)
+    cell = vf.from_arrays(cell_eq.polygon(), [[0, 1, 2, 3]])
     assert np.abs(vf.VertexModel(beta=beta).forces(cell)).max() < 1e-12
-    assert min_cell_angle(cell) == pytest.approx(rhombus.theta_M)
-    assert vf.elongation(vf.compute_geometry(cell).q_edge)[0] == pytest.approx(rhombus.q)
+    assert min_cell_angle(cell) == pytest.approx(cell_eq.theta_M)
+    assert vf.elongation(vf.compute_geometry(cell).q_edge)[0] == pytest.approx(cell_eq.q)
+    rhombus = th.collapsed_cell(beta)
+    assert rhombus.q == pytest.approx(np.cos(np.radians(rhombus.theta_M)))
+    assert cell_eq.theta_M >= rhombus.theta_M - 1e-12 and cell_eq.q <= rhombus.q + 1e-12
+
+
+def test_the_collapsed_rhombus_starts_as_the_calisson():
     assert th.collapsed_cell(th.edge_collapse_beta()).theta_M == pytest.approx(60, abs=1e-3)
     assert th.collapsed_cell(0.30).theta_M == pytest.approx(53.79, abs=0.01)
-    with pytest.raises(vf.ParameterError, match="a rhombus only from the edge collapse"):
+    with pytest.raises(vf.ParameterError, match="a parallelogram only from the edge collapse"):
         th.collapsed_cell(0.25)
+    with pytest.raises(vf.ParameterError, match="has sides this unequal"):
+        th.collapsed_cell(0.28, ratio=3.0)
 
 
 @pytest.mark.parametrize("call, match", [
@@ -140,7 +149,8 @@ def test_single_cell_ramp_follows_theory_and_its_short_edges_vanish_at_0_2769():
         assert ramp.edges_per_cell[k] == 6 and ramp.theta_M[k] == pytest.approx(120, abs=0.1)
     assert ramp.L_min[-3] > 0.01
     assert ramp.L_min[-2] < 0.002 and ramp.edges_per_cell[-2] == 4 and ramp.theta_M[-2] < 62
-    rhombus = th.collapsed_cell(0.30)  # past the collapse: the rhombus of that A and P
+    rhombus = th.collapsed_cell(0.30)  # past the collapse: the rhombus of that A and P (a
+    # symmetric start keeps the parallelogram a rhombus)
     assert ramp.q[-1] == pytest.approx(rhombus.q, abs=0.005)
     assert ramp.theta_M[-1] == pytest.approx(rhombus.theta_M, abs=0.5)
 

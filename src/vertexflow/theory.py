@@ -231,7 +231,7 @@ def single_cell_equilibrium(beta: float, K_P: float = defaults.K_P, P0: float = 
     0.27 for K_P = 0.02, P0 = 1.  ``phi = 0`` (default) is the mirror-symmetric member
     with two short edges and four equal long ones, whose short edges vanish first, at
     :func:`edge_collapse_beta` (0.2769), leaving the 60-degree calisson (q = 1/2); past
-    it the cell is the rhombus of :func:`collapsed_cell`.  A beta at which the chosen
+    it the cell is a parallelogram of :func:`collapsed_cell`.  A beta at which the chosen
     member has lost a pair of edges is refused here.
     """
     beta = require_number("beta", beta)
@@ -245,51 +245,72 @@ def single_cell_equilibrium(beta: float, K_P: float = defaults.K_P, P0: float = 
         raise ParameterError(
             f"beta = {beta!r}: this free cell has lost its shortest edges (they vanish at "
             f"beta = {edge_collapse_beta(K_P, P0, K_A, A0):.6f} for phi = 0); its shape then "
-            "is the rhombus of collapsed_cell(beta) (docs/theory.md)")
+            "is a parallelogram of collapsed_cell(beta) (docs/theory.md)")
     return CellEquilibrium(beta, A, P, tuple(max(x, 0.0) for x in pairs))
 
 
 @dataclass(frozen=True)
-class Rhombus:
-    """The free cell past the edge collapse (:func:`collapsed_cell`): a rhombus of side
-    P/4 (sqrt(A0)) and acute angle ``theta_M`` (degrees), with edge-tensor elongation
-    q = cos(theta_M)."""
+class Parallelogram:
+    """The free cell past the edge collapse (:func:`collapsed_cell`): a parallelogram of
+    sides ``ratio`` z and z with ``ratio`` z + z = P/2 (sqrt(A0)) and acute angle
+    ``theta_M`` (degrees); a rhombus for ``ratio = 1``."""
 
     beta: float
     area: float
     perimeter: float
+    ratio: float
     theta_M: float
 
     @property
+    def sides(self) -> tuple[float, float]:
+        z = self.perimeter / (2.0 * (1.0 + self.ratio))
+        return self.ratio * z, z
+
+    @property
     def q(self) -> float:
-        return float(np.cos(np.radians(self.theta_M)))
+        """Edge-tensor elongation; cos(theta_M) for the rhombus."""
+        y, z = self.sides
+        t = np.radians(self.theta_M)
+        t1, t2 = np.array([1.0, 0.0]), np.array([np.cos(t), np.sin(t)])
+        Q = 2.0 * (y * np.outer(t1, t1) + z * np.outer(t2, t2)) / self.perimeter - 0.5 * np.eye(2)
+        return float(np.sqrt(2.0 * np.sum(Q * Q)))
 
     def polygon(self) -> np.ndarray:
-        """Counterclockwise vertices (4, 2) about the origin, the long diagonal along y."""
-        side, half = self.perimeter / 4.0, np.radians(self.theta_M) / 2.0
-        w, h = side * np.sin(half), side * np.cos(half)
-        return np.array([[0.0, -h], [w, 0.0], [0.0, h], [-w, 0.0]])
+        """Counterclockwise vertices (4, 2) about the origin, the side ``ratio`` z along x."""
+        y, z = self.sides
+        t = np.radians(self.theta_M)
+        e = np.array([z * np.cos(t), z * np.sin(t)])
+        points = np.array([[0.0, 0.0], [y, 0.0], [y + e[0], e[1]], e])
+        return points - points.mean(axis=0)
 
 
 def collapsed_cell(beta: float, K_P: float = defaults.K_P, P0: float = defaults.P0,
-                   K_A: float = defaults.K_A, A0: float = defaults.A0) -> Rhombus:
-    """The free cell after its two short edges have vanished (beta >= the edge collapse).
+                   K_A: float = defaults.K_A, A0: float = defaults.A0,
+                   ratio: float = 1.0) -> Parallelogram:
+    """The free cell after two opposite edges have vanished (beta >= the edge collapse).
 
     The zero-stress conditions still fix A = A0 - beta/(2 K_A) and K_P P (P - P0) =
-    beta A, and a rhombus of that area and perimeter has sin(theta_M) = 16 A / P^2:
-    60 degrees (the calisson) at the collapse, 53.8 at beta = 0.30 for K_P = 0.02,
-    P0 = 1.  (The collapsed vertices meet along an edge of zero length, whose direction
-    is free, so the rhombus balances its forces.)  The paper reports theta_M of about 60
-    degrees at beta of about 0.3 instead (supplement Sec. II.C).
+    beta A, and every parallelogram of that area and perimeter balances its vertex
+    forces: sides y = ratio z and z with y + z = P/2 and sin(theta_M) = A / (y z).  So
+    the shape is a one-parameter family again and depends on the path.  The rhombus
+    (``ratio = 1``, default) has the smallest angle and the largest q: 60 degrees (the
+    calisson) at the collapse, 53.8 at beta = 0.30 for K_P = 0.02, P0 = 1, where the
+    paper reports theta_M of about 60 degrees (supplement Sec. II.C).
     """
     beta = require_number("beta", beta)
+    ratio = require_number("ratio", ratio, minimum=1.0)
     K_P, P0, K_A, A0 = _params(K_P, P0, K_A, A0)
     collapse = edge_collapse_beta(K_P, P0, K_A, A0)
     if beta < collapse or beta >= 2.0 * K_A * A0:
-        raise ParameterError(f"beta = {beta!r}; the free cell is a rhombus only from the edge "
-                             f"collapse at {collapse:.6f} up to 2 K_A A0 = {2 * K_A * A0:g}")
+        raise ParameterError(f"beta = {beta!r}; the free cell is a parallelogram only from the "
+                             f"edge collapse at {collapse:.6f} up to 2 K_A A0 = {2 * K_A * A0:g}")
     A, P, _ = _elongated_branch(beta, K_P, P0, K_A, A0)
-    return Rhombus(beta, A, P, float(np.degrees(np.arcsin(min(16.0 * A / P ** 2, 1.0)))))
+    z = P / (2.0 * (1.0 + ratio))
+    sine = A / (ratio * z * z)
+    if sine > 1.0:
+        raise ParameterError(f"ratio = {ratio!r}: no parallelogram of area {A:.4f} and perimeter "
+                             f"{P:.4f} has sides this unequal at beta = {beta!r}")
+    return Parallelogram(beta, A, P, ratio, float(np.degrees(np.arcsin(sine))))
 
 
 def edge_collapse_beta(K_P: float = defaults.K_P, P0: float = defaults.P0,

@@ -4,8 +4,8 @@
 any number of :class:`~vertexflow.dynamics.ShapeRamp` results, with the curves of
 :mod:`vertexflow.theory`: the free cell's equilibrium q (the same for the whole family of
 equilibria) and its shortest edge (from the mirror-symmetric member phi = 0, whose edges
-vanish first, to phi = pi), the rhombus past the collapse, the mean-field q_min, beta_1
-and the edge collapse.
+vanish first, to phi = pi), past the collapse the rhombus (the parallelogram of largest q
+and smallest angle), the mean-field q_min, beta_1 and the edge collapse.
 """
 
 from __future__ import annotations
@@ -51,9 +51,10 @@ def plot_shape_ramps(ramps: dict, K_P: float = 0.02, P0: float = 1.0, fig=None):
     ax[0].plot(c["beta"], c["q_min"], "k--", lw=1, label=r"$q_{\min}$ of $E_{\rm eff}$")
     ax[0].plot(c["beta"], c["q_min_incompressible"], "k:", lw=1,
                label=r"$q_{\min}$, incompressible $\beta_1$")
-    ax[0].plot(c["beta_rhombus"], c["q_rhombus"], "k-", lw=1, label="free cell past the collapse")
+    ax[0].plot(c["beta_rhombus"], c["q_rhombus"], "k-", lw=1, label="past the collapse: rhombus (largest q)")
     ax[3].plot(np.r_[c["beta"], c["beta_rhombus"]], np.r_[np.full(len(c["beta"]), 120.0),
-               c["theta_rhombus"]], "k-", lw=1.5, label="free cell (theory)")
+               c["theta_rhombus"]], "k-", lw=1.5,
+               label="free cell (theory; past the collapse the rhombus, smallest angle)")
     ax[1].fill_between(c["beta"], c["L_min_0"], c["L_min_pi"], color="0.85",
                        label=r"free cell equilibria ($\phi = 0 \ldots \pi$)")
     ax[1].plot(c["beta"], c["L_min_0"], "k-", lw=1.5, label=r"$\phi = 0$ (theory)")
