@@ -5,7 +5,9 @@ equations are those of the main text (Eqs. 6-8: ``G_aff``, ``beta_1``, ``E_eff``
 the supplement, Sec. II (the stress-free hexagon and the stability of a single cell), with
 one correction stated in docs/theory.md: the supplement's "exact" single-cell curve solves
 affine equations whose vertex forces do not balance, so it is not given here.  The true
-equilibria of a free cell, :func:`single_cell_equilibrium`, are equiangular hexagons.
+equilibria of a free cell form one-parameter families: centrally symmetric equiangular
+hexagons (:func:`single_cell_equilibrium`) up to the edge collapse, parallelograms
+(:func:`collapsed_cell`) past it.
 
 Units: lengths sqrt(A0), areas A0, stresses and moduli K_A A0, energies K_A A0^2; ``K_P``
 in K_A A0 and ``P0`` in sqrt(A0), as everywhere in vertexflow (docs/model.md).  Every
