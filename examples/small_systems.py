@@ -15,7 +15,8 @@ too long for a sheet here).
 
 Usage::
 
-    python examples/small_systems.py --out small            # everything, about 15 min on one core
+    python examples/small_systems.py --out small            # everything, about 25 min on one core
+    python examples/small_systems.py --out small --replot   # redraw from small/ramps.csv
     python examples/small_systems.py --systems single --seeds 1 2 3 --t-relax 2000
 
 Writes into ``--out``: ``ramps.csv`` (one row per system, seed and beta, appended as
@@ -80,9 +81,11 @@ def main() -> None:
     parser.add_argument("--kick", type=float, default=1e-3,
                         help="vertex noise added at the start of every plateau (default 1e-3)")
     parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--replot", action="store_true",
+                        help="run nothing: redraw the figure and thresholds from --out/ramps.csv")
     args = parser.parse_args()
 
-    from vertexflow.dynamics import ShapeRamp, activity_betas
+    from vertexflow.dynamics import activity_betas
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -90,6 +93,26 @@ def main() -> None:
     jobs = [(s, seed, betas, args.sheet_t_relax if s == "sheet" else args.t_relax, args.sheet_cells,
              args.kick)
             for s in args.systems for seed in args.seeds]
+    results = load_ramps(out / "ramps.csv") if args.replot else run_all(args, jobs, out)
+    report(args, results, out)
+
+
+def load_ramps(path: Path) -> list[dict]:
+    """The ramps stored in ``ramps.csv``, as run_all returns them."""
+    from vertexflow.dynamics import ShapeRamp
+
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    keys = sorted({(r["system"], int(r["seed"])) for r in rows})
+    results = []
+    for system, seed in keys:
+        mine = [r for r in rows if r["system"] == system and int(r["seed"]) == seed]
+        ramp = ShapeRamp(*[np.array([float(r[k]) for r in mine]) for k in FIELDS])
+        results.append({"system": system, "seed": seed, "ramp": ramp})
+    return results
+
+
+def run_all(args, jobs, out: Path) -> list[dict]:
     results = []
     with open(out / "ramps.csv", "w", newline="") as f, \
             ProcessPoolExecutor(max_workers=args.jobs) as pool:
@@ -103,7 +126,11 @@ def main() -> None:
             f.flush()
             print(f"{r['system']} seed {r['seed']}: {r['seconds']:.0f} s"
                   + (f"; stopped: {r['ramp'].error}" if r["ramp"].error else ""), flush=True)
+    return results
 
+
+def report(args, results: list[dict], out: Path) -> None:
+    results = [r for r in results if r["system"] in args.systems]
     results.sort(key=lambda r: (args.systems.index(r["system"]), r["seed"]))
     with open(out / "thresholds.csv", "w", newline="") as f:
         writer = csv.writer(f)
@@ -121,7 +148,7 @@ def main() -> None:
         first.setdefault(r["system"], r["ramp"])
     labels = {"single": "single cell", "four": "four cells (free)",
               "four-periodic": "four cells (periodic)", "sheet": f"sheet, N = {args.sheet_cells}"}
-    fig = plot_shape_ramps({labels[k]: v for k, v in first.items() if isinstance(v, ShapeRamp)})
+    fig = plot_shape_ramps({labels[k]: v for k, v in first.items()})
     fig.savefig(out / "small_systems.png", dpi=110)
     print(f"wrote {out / 'ramps.csv'}, {out / 'thresholds.csv'} and {out / 'small_systems.png'}")
 

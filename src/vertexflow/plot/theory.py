@@ -74,8 +74,9 @@ def plot_shape_ramps(ramps: dict, K_P: float = 0.02, P0: float = 1.0, fig=None):
     ax[1].set_ylabel(r"$L_{\min}$ ($\sqrt{A_0}$)")
     ax[2].set_ylabel("edges per cell")
     ax[3].set_ylabel(r"$\theta_M$ (degrees)")
-    for a in ax[[0, 1, 3]]:
-        a.legend(fontsize=7)
+    ax[0].legend(fontsize=7, loc="lower right")
+    ax[1].legend(fontsize=7, loc="upper right")
+    ax[3].legend(fontsize=7, loc="upper right")
     fig.suptitle(rf"activity ramps, $K_P = {K_P:g}$, $P_0 = {P0:g}$; dotted: $\beta_1$, "
                  "dashed: edge collapse of the free cell", fontsize=9)
     fig.tight_layout()
