@@ -3,7 +3,8 @@ against small beta at P0 = 4.2, for several system sizes.
 
 For every size N (``--cells``), activity (``--betas``) and seed (``--seeds``), a
 hexagonal tissue is built, prepared stress-free, perturbed by the 0.01 vertex noise and
-run for ``--steps`` steps at P0 = ``--p0`` (the paper's other defaults), exactly as
+run for ``--steps`` steps at P0 = ``--p0`` under ``--t1-rule`` (the paper's other
+defaults), exactly as
 ``vertexflow run --p0 4.2 --beta B --cells N --seed S`` does.  k_T1 (non-repeated T1s per
 cell per unit time over the window tau = 100), q and Z are averaged over the last
 ``--average`` steps.  The paper finds T1s already at beta = 0.001 and an activity
