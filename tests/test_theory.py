@@ -169,3 +169,11 @@ def test_a_noisy_single_cell_relaxes_onto_the_family(seed):
     assert ramp.q[-1] == pytest.approx(eq.q, abs=0.01)
     assert sum(lengths[:3]) == pytest.approx(eq.perimeter / 2, abs=1e-6)
     assert lengths.min() >= eq.L_min - 1e-6  # phi = 0 has the shortest edges of the family
+
+
+def test_no_stress_free_hexagon_is_a_clear_error():
+    """With P0 = 0 and a strong perimeter modulus the line tension wins at every size
+    (the cubic has no positive root): a ParameterError naming the fix, on the command
+    line a one-line error (found by the CLI fuzzer)."""
+    with pytest.raises(vf.ParameterError, match="lower --kp or raise --p0"):
+        th.stress_free_hexagon(K_P=0.3, P0=0.0)

@@ -82,6 +82,11 @@ def stress_free_hexagon(K_P: float = defaults.K_P, P0: float = defaults.P0,
         return Hexagon.of_radius(np.sqrt(2.0 * A0 / (3.0 * np.sqrt(3.0))))
     roots = np.roots([2.25 * K_A, 0.0, 6.0 * K_P - 0.5 * np.sqrt(3.0) * K_A * A0, -K_P * P0])
     positive = roots[(np.abs(roots.imag) < 1e-12) & (roots.real > 0)].real
+    if positive.size == 0:
+        raise ParameterError(
+            f"no regular hexagon is stress-free at K_P = {K_P:g}, P0 = {P0:g}, K_A = {K_A:g}, "
+            f"A0 = {A0:g}: the perimeter tension beats the area pressure at every size; "
+            "lower --kp or raise --p0")
     return Hexagon.of_radius(positive.max())
 
 
@@ -324,6 +329,10 @@ def edge_collapse_beta(K_P: float = defaults.K_P, P0: float = defaults.P0,
 
     K_P, P0, K_A, A0 = _params(K_P, P0, K_A, A0)
     lo, hi = beta_1(K_P, P0, K_A, A0), 2.0 * K_A * A0  # A > 0 needs beta < 2 K_A A0
+    if not 0.0 < lo < hi:
+        raise ParameterError(
+            f"P0 = {P0!r}: the regular cell is not a stable solid here (beta_1 = {lo:.4g}), so it "
+            f"has no edge collapse; the single-cell theory needs 0 <= P0 < P0* = {p0_star(A0):.4f}")
     short = lambda b: min(_elongated_branch(b, K_P, P0, K_A, A0)[2])  # noqa: E731
     if short(hi * (1 - 1e-9)) > 0:
         raise ParameterError(f"K_P = {K_P!r}, P0 = {P0!r}: the short edges never vanish "
