@@ -29,4 +29,4 @@ def test_theory_json_follows_the_options(capsys):
 def test_theory_refuses_bad_parameters_in_one_line(capsys):
     code, out, err = run_cli(capsys, "theory", "--kp", "-1")
     assert code == 2
-    assert err.strip() == "vertexflow: error: K_P = -1.0; expected a finite number > 0"
+    assert err.strip() == "vertexflow: error: --kp = -1.0; expected a finite number > 0"
