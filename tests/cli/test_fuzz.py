@@ -119,8 +119,9 @@ def command_lines(draw, folder, traj, config):
 
 
 @pytest.mark.slow
-def test_every_option_exits_0_or_with_one_line_and_changes_no_input(inputs, capsys):
+def test_every_option_exits_0_or_with_one_line_and_changes_no_input(inputs, capsys, monkeypatch):
     folder, traj, config = inputs
+    monkeypatch.chdir(folder)  # outputs with relative default names land in the test folder
     before = digests([traj, config])
 
     def on_alarm(signum, frame):
