@@ -343,49 +343,6 @@ def _restore_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimete
 
 
 @njit(cache=True, error_model="numpy")
-def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter, q_active,
-                  params, g0):
-    """Force on the source vertex of half-edge ``g0`` (the rule of
-    :func:`~vertexflow._kernels.forces.distribute_forces`, summed over the edges leaving it)."""
-    fx = 0.0
-    fy = 0.0
-    g = g0
-    while True:
-        sxx = 0.0
-        sxy = 0.0
-        syy = 0.0
-        tt = 0.0
-        for side in range(2):
-            c = he_cell[g] if side == 0 else he_cell[he_twin[g]]
-            if c < 0:
-                continue
-            sign = 1.0 if side == 0 else -1.0
-            pressure = params[K_A] * (area[c] - params[A0])
-            sxx += sign * (pressure - params[BETA] * q_active[c, 0])
-            sxy += sign * (-params[BETA] * q_active[c, 1])
-            syy += sign * (pressure + params[BETA] * q_active[c, 0])
-            tt += params[K_P] * (perimeter[c] - params[P0])
-        ex = edge_vec[g, 0]
-        ey = edge_vec[g, 1]
-        fx += -0.5 * (sxx * ey - sxy * ex) + tt * ex * edge_inv[g]
-        fy += -0.5 * (sxy * ey - syy * ex) + tt * ey * edge_inv[g]
-        g = he_twin[he_prev[g]]
-        if g == g0:
-            break
-    return fx, fy
-
-
-@njit(cache=True, error_model="numpy")
-def _local_energy(area, perimeter, params, cells):
-    e = 0.0
-    for k in range(4):
-        c = cells[k]
-        e += 0.5 * params[K_A] * (area[c] - params[A0]) ** 2
-        e += 0.5 * params[K_P] * (perimeter[c] - params[P0]) ** 2
-    return e
-
-
-@njit(cache=True, error_model="numpy")
 def _segment(x0, y0, x1, y1):
     """Shoelace term ``r0 x r1``, length and edge-tensor terms ``(e_x^2, e_x e_y)/l`` of
     the segment r0 -> r1.  Those of r1 -> r0 are exactly ``(-r0 x r1, l, ...)``: IEEE
@@ -453,6 +410,38 @@ def _cell_energy(model, a, p):
 
 
 @njit(cache=True, error_model="numpy")
+def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter, q_active,
+                  model, g0):
+    """Force on the source vertex of half-edge ``g0``: :func:`_edge_pull` summed over the
+    edges leaving it (every cell around it exists: :func:`can_flip` checked that)."""
+    fx = 0.0
+    fy = 0.0
+    g = g0
+    while True:
+        left = he_cell[g]
+        right = he_cell[he_twin[g]]
+        fx, fy = _edge_pull(fx, fy,
+                            _cell_load(model, (area[left], perimeter[left], q_active[left, 0],
+                                               q_active[left, 1])),
+                            _cell_load(model, (area[right], perimeter[right], q_active[right, 0],
+                                               q_active[right, 1])),
+                            edge_vec[g, 0], edge_vec[g, 1], edge_inv[g])
+        g = he_twin[he_prev[g]]
+        if g == g0:
+            break
+    return fx, fy
+
+
+@njit(cache=True, error_model="numpy")
+def _local_energy(area, perimeter, model, cells):
+    """Energy of the four cells ``cells``: :func:`_cell_energy` summed."""
+    e = 0.0
+    for k in range(4):
+        e += _cell_energy(model, area[cells[k]], perimeter[cells[k]])
+    return e
+
+
+@njit(cache=True, error_model="numpy")
 def _keeps_flip(rule, length, model, px, py, x, z, w, y, ra, rb, cell1, cell2, cell3, cell4):
     """The decision of :func:`_trial_in_place` from scalars: the flip direction ``(px,
     py)``, the points x, z, w, y, a, b relative to the edge midpoint and the four cells as
@@ -506,7 +495,7 @@ def _keeps_flip(rule, length, model, px, py, x, z, w, y, ra, rb, cell1, cell2, c
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, rule, h, length,
-                    params, area, perimeter, q_edge, c1, c2, c3, c4):
+                    model, area, perimeter, q_edge, c1, c2, c3, c4):
     """Whether ``rule`` (lengthening or energy) keeps the flip of ``h`` to ``length``,
     for the edge shape tensor, computed without touching the mesh.
 
@@ -524,7 +513,6 @@ def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, r
     b = he_tgt[h]
     _, _, px, py, x, z, w, y, ra, rb = _flip_frame(positions, he_src, he_tgt, box, a, b,
                                                    he_prev[h], he_next[h], he_prev[t], he_next[t])
-    model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
     return _keeps_flip(rule, length, model, px, py, x, z, w, y, ra, rb,
                        (area[c1], perimeter[c1], q_edge[c1, 0], q_edge[c1, 1]),
                        (area[c2], perimeter[c2], q_edge[c2, 0], q_edge[c2, 1]),
@@ -561,6 +549,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     saved_cell = np.empty(4, dtype=np.int64)
     saved_pos = np.empty((2, 2))
     saved_geo = np.empty((N_LOCAL + 4, 6))
+    model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
     thr2 = threshold * threshold
     bad = -1
     for k in range(edges.shape[0]):
@@ -592,7 +581,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
             length = 2.0 * np.sqrt(length2)
         if tested and shape_code == 0:  # the edge tensor: decide without touching the mesh
             if not _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box,
-                                   rule, h, length, params, area, perimeter, q_edge, c1, c2,
+                                   rule, h, length, model, area, perimeter, q_edge, c1, c2,
                                    c3, c4):
                 continue
             tested = False  # decided: make the flip
@@ -603,7 +592,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
                   saved_he, saved_cell, saved_pos)
             _save_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
                            q_active, saved_geo)
-            e_before = _local_energy(area, perimeter, params, cells)
+            e_before = _local_energy(area, perimeter, model, cells)
         mx, my = flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
                            cell_he, box, h, length)
         flip_bad = _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box,
@@ -613,12 +602,12 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
             keep = flip_bad < 0
             if keep and rule == LENGTHENING:
                 fax, fay = _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area,
-                                         perimeter, q_active, params, h)
+                                         perimeter, q_active, model, h)
                 fbx, fby = _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area,
-                                         perimeter, q_active, params, he_twin[h])
+                                         perimeter, q_active, model, he_twin[h])
                 keep = (fbx - fax) * edge_vec[h, 0] + (fby - fay) * edge_vec[h, 1] > 0.0
             elif keep:
-                keep = _local_energy(area, perimeter, params, cells) < e_before
+                keep = _local_energy(area, perimeter, model, cells) < e_before
             if not keep:
                 _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local,
                          cells, saved_he, saved_cell, saved_pos)
