@@ -334,3 +334,16 @@ def free_square_sheet(n: int = 2, noise: float = 0.05, seed: int = 0):
     polys = [[idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)]
              for j in range(n) for i in range(n)]
     return vf.from_arrays(pos, polys)
+
+
+def with_short_edge(tissue, h, length):
+    """The tissue with the edge of half-edge ``h`` shrunk about its midpoint to ``length``."""
+    out = tissue.copy()
+    s, t = out.he_src[h], out.he_tgt[h]
+    d = out.box.displacement(out.positions[s], out.positions[t])
+    mid = out.positions[s] + 0.5 * d
+    u = d / np.hypot(*d)
+    out.positions[s] = mid - 0.5 * length * u
+    out.positions[t] = mid + 0.5 * length * u
+    out.validate()
+    return out

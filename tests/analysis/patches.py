@@ -78,19 +78,6 @@ def rosette(eps=0.002):
     return vf.from_arrays(positions, cells)
 
 
-def with_short_edge(tissue, h, length):
-    """The tissue with the edge of half-edge ``h`` shrunk about its midpoint to ``length``."""
-    out = tissue.copy()
-    s, t = out.he_src[h], out.he_tgt[h]
-    d = out.box.displacement(out.positions[s], out.positions[t])
-    mid = out.positions[s] + 0.5 * d
-    u = d / np.hypot(*d)
-    out.positions[s] = mid - 0.5 * length * u
-    out.positions[t] = mid + 0.5 * length * u
-    out.validate()
-    return out
-
-
 # ---------------------------------------------------------------------- references
 def reference_psi(tissue):
     """Slow Psi_j: distinct neighbour cells, minimum-image centre differences."""

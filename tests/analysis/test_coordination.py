@@ -7,7 +7,8 @@ import vertexflow as vf
 from vertexflow import analysis as ob
 from vertexflow.errors import ParameterError
 
-from patches import rhombile, six_triangles, rosette, with_short_edge, reference_clusters
+from patches import rhombile, six_triangles, rosette, reference_clusters
+from reference import with_short_edge
 
 
 # ---------------------------------------------------------------------- coordination

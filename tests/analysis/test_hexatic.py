@@ -65,13 +65,9 @@ def test_bonds_across_collapsed_edges_can_be_dropped():
     cells that share it change, and a perfect rhombile crystal keeps psi6 = 1."""
     from vertexflow.physics import flippable_edges
 
-    tissue = vf.hexagonal(100, noise=0)
-    h = int(flippable_edges(tissue)[4])
-    a, b = tissue.he_src[h], tissue.he_tgt[h]
-    d = tissue.box.displacement(tissue.positions[a], tissue.positions[b])
-    mid = tissue.positions[a] + 0.5 * d
-    tissue.positions[a] = mid - 0.0025 * d / np.hypot(*d)
-    tissue.positions[b] = mid + 0.0025 * d / np.hypot(*d)
+    hexa = vf.hexagonal(100, noise=0)
+    h = int(flippable_edges(hexa)[4])
+    tissue = ref.with_short_edge(hexa, h, 0.005)
     every = vf.analysis.cell_hexatic(tissue)
     merged = vf.analysis.cell_hexatic(tissue, min_bond_length=0.01)
     changed = np.flatnonzero(every != merged)

@@ -7,6 +7,7 @@ import pytest
 
 import vertexflow as vf
 from vertexflow.errors import ParameterError
+from reference import with_short_edge
 from vertexflow.physics import T1_RULES, apply_t1_rule, flippable_edges, t1_flip
 
 MESH = ("positions", "he_src", "he_tgt", "he_cell", "he_next", "he_prev", "he_twin", "cell_he")
@@ -23,16 +24,6 @@ def _same(tissue, state):
 def _length(tissue, h):
     d = tissue.box.displacement(tissue.positions[tissue.he_src[h]], tissue.positions[tissue.he_tgt[h]])
     return float(np.hypot(*d))
-
-
-def _shorten(tissue, h, length):
-    """Move both ends of the edge of ``h`` along it so that it has ``length``."""
-    a, b = tissue.he_src[h], tissue.he_tgt[h]
-    d = tissue.box.displacement(tissue.positions[a], tissue.positions[b])
-    mid = tissue.positions[a] + 0.5 * d
-    u = d / np.hypot(*d)
-    tissue.positions[a] = mid - 0.5 * length * u
-    tissue.positions[b] = mid + 0.5 * length * u
 
 
 def _length_rate(tissue, model, h):
@@ -56,7 +47,7 @@ def test_fixed_and_double_rules_flip_a_short_edge_to_their_lengths():
     for rule, expected in (("fixed", 0.015), ("double", 0.008)):
         tissue = vf.hexagonal(100, noise=0)
         h = int(flippable_edges(tissue)[7])
-        _shorten(tissue, h, 0.004)
+        tissue = with_short_edge(tissue, h, 0.004)
         cells = apply_t1_rule(tissue, model, rule, threshold=0.01)
         assert cells.shape == (1, 4)
         assert _length(tissue, h) == pytest.approx(expected)
@@ -67,7 +58,7 @@ def test_edges_at_or_above_the_threshold_and_many_fold_vertices_are_left_alone()
     model = vf.VertexModel(beta=0.3)
     tissue = vf.hexagonal(100, noise=0)
     h = int(flippable_edges(tissue)[3])
-    _shorten(tissue, h, 0.0101)
+    tissue = with_short_edge(tissue, h, 0.0101)
     for rule in T1_RULES:
         assert apply_t1_rule(tissue, model, rule, threshold=0.01).shape == (0, 4)
     # every edge of the rhombile crystal has a 6-fold end: none is flipped, however short
@@ -138,14 +129,14 @@ def test_passive_honeycomb_edge_is_flipped_by_fixed_but_kept_by_lengthening():
     tissue = vf.hexagonal(100, noise=0)
     vf.prepare_stress_free(tissue, model)
     h = int(flippable_edges(tissue)[5])
-    _shorten(tissue, h, 0.005)
+    tissue = with_short_edge(tissue, h, 0.005)
     sim = vf.Simulation(tissue, model, t1_rule="lengthening", record_every=10)
     sim.run(200)
     assert sim.t1.n_total == 0
     assert _length(tissue, h) > 0.1
     fixed = vf.hexagonal(100, noise=0)
     vf.prepare_stress_free(fixed, model)
-    _shorten(fixed, h, 0.005)
+    fixed = with_short_edge(fixed, h, 0.005)
     assert len(apply_t1_rule(fixed, model, "fixed")) == 1
 
 
@@ -164,7 +155,7 @@ def test_long_active_runs_keep_every_mesh_invariant(rule):
 def test_z_cluster_distance_is_independent_of_the_t1_threshold():
     tissue = vf.hexagonal(100, noise=0)
     h = int(flippable_edges(tissue)[11])
-    _shorten(tissue, h, 0.012)
+    tissue = with_short_edge(tissue, h, 0.012)
     assert vf.coordination(tissue, 0.01) == pytest.approx(3.0)
     z = vf.coordination(tissue, 0.015)
     assert z > 3.0
