@@ -303,3 +303,15 @@ def test_truncated_file_info(truncated):
     assert r.returncode == 2, r.stdout + r.stderr
     assert r.stderr.startswith("vertexflow: error:") and "Traceback" not in r.stderr
     assert "truncated" in r.stderr or "corrupt" in r.stderr
+
+
+def test_blow_up_in_a_box_too_small_for_the_cells_names_the_box():
+    """The 2 x 2 periodic honeycomb at beta = 0.315: its cells elongate until an edge spans
+    half the box, where the minimum image (through which edges are measured) jumps."""
+    t = vf.four_cell_periodic(noise=0.01, seed=1)
+    sim = Simulation(t, vf.VertexModel(beta=0.315))
+    with pytest.raises(SimulationError, match="half the periodic box") as info:
+        sim.run(200_000)
+    assert "more cells" in str(info.value) and "--dt" not in str(info.value)
+    box = sim.tissue.box
+    assert min(box.Lx, box.Ly) < 8

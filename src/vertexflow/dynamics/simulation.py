@@ -267,13 +267,30 @@ class Simulation:
         kind = "a non-finite (NaN) area" if not np.isfinite(area) else f"area {area:.4g} <= 0 (inverted)"
         centre = self.tissue.positions[self.tissue.cell_vertices(cell)].mean(axis=0)
         m = self.model
+        cause = (f"The parameters (--beta {m.beta:g}, --kp {m.K_P:g}, --p0 {m.P0:g}, --ka "
+                 f"{m.K_A:g}) may have no stable state, or the time step (--dt {self.dt:g}) is "
+                 "too large for them: check them, or try a smaller --dt.")
+        if self._edge_reaches_half_box():
+            cause = ("An edge has grown to half the periodic box, where its nearest periodic "
+                     "image (through which every edge is measured) changes: the box is too "
+                     "small for these cell shapes; use a tissue of more cells.")
         return SimulationError(
             f"the run blew up at step {step} (time {step * self.dt:g}): cell {cell} near "
-            f"({centre[0]:.3g}, {centre[1]:.3g}) has {kind}. The parameters (--beta {m.beta:g}, "
-            f"--kp {m.K_P:g}, --p0 {m.P0:g}, --ka {m.K_A:g}) may have no stable state, or the "
-            f"time step (--dt {self.dt:g}) is too large for them: check them, or try a smaller "
-            "--dt. Everything recorded before is kept, the last good state as the last frame.",
+            f"({centre[0]:.3g}, {centre[1]:.3g}) has {kind}. {cause} Everything recorded "
+            "before is kept, the last good state as the last frame.",
             step=step, cell=int(cell))
+
+    def _edge_reaches_half_box(self, fraction: float = 0.9, cells_across: float = 8.0) -> bool:
+        """Whether, in a box less than ``cells_across`` (sqrt(A0)) wide, some edge spans at
+        least ``fraction`` of half the box along x or y (in a wide box an edge that long
+        is the blow-up itself, not its cause)."""
+        box = self.tissue.box
+        if not box.periodic or min(box.Lx, box.Ly) >= cells_across:
+            return False
+        t = self.tissue
+        d = np.abs(box.displacement(t.positions[t.he_src[t.edges]], t.positions[t.he_tgt[t.edges]]))
+        return bool(np.any(d[:, 0] >= 0.5 * fraction * box.Lx) or
+                    np.any(d[:, 1] >= 0.5 * fraction * box.Ly))
 
     # ------------------------------------------------------------------ observables
     def measure(self) -> Observables:
