@@ -28,6 +28,8 @@ MAX_STABLE_DT = 0.1
 
 # ---------------------------------------------------------------- initial tissue
 N_CELLS = 1000   #: number of cells
+#: Hexagons (nx, ny) of the rhombile crystal cut three cells each (972 cells; supplement Sec. III.C).
+RHOMBILE_SHAPE = (18, 18)
 NOISE = 0.01     #: standard deviation of the Gaussian vertex noise at t = 0, sqrt(A0)
 PREPARE_TOL = 0.01        #: stress-free preparation: max |sigma_ab| reached (supplement Sec. I.B)
 PREPARE_RELAX_TIME = 20.0  #: stress-free preparation: relaxation time per round

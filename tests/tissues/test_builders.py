@@ -9,7 +9,7 @@ from vertexflow.tissues import INITS, builder
 
 def test_registry_builds_every_init_with_its_box_kind():
     for name, kind in INITS.items():
-        tissue = kind.make(kind.default_cells if kind.n_cells else 100, 1)
+        tissue = kind.make(kind.default_cells if kind.n_cells else 300, 1)  # 300: rhombi too
         tissue.validate()
         assert tissue.box.periodic == kind.periodic, name
     assert builder("single").n_cells == 1 and not builder("single").periodic
@@ -60,3 +60,17 @@ def test_rhombile_crystal_keeps_its_six_fold_vertices_and_order_at_beta_0_3():
     np.testing.assert_array_equal(np.flatnonzero(crystal.vertex_degrees() == 6), six)
     assert after["psi6"] == pytest.approx(before["psi6"], abs=0.05) and after["psi6"] > 0.95
     assert after["Z"] == pytest.approx(before["Z"], abs=0.05) and after["Z"] == pytest.approx(4)
+
+
+def test_rhombile_from_a_cell_count_and_its_default_as_an_init():
+    crystal = vf.rhombile(n_cells=300)
+    crystal.validate()
+    assert crystal.n_cells == 300
+    assert np.count_nonzero(crystal.vertex_degrees() == 6) == 100  # one per hexagon
+    assert builder("rhombile").default_cells == 972 == vf.rhombile().n_cells
+    with pytest.raises(vf.ParameterError, match=r"cannot be tiled by rhombi.*try one of") as info:
+        vf.rhombile(n_cells=1000)
+    suggested = [int(n) for n in str(info.value).split("try one of ")[1].split(" (")[0].split(", ")]
+    assert len(suggested) == 4 and all(vf.rhombile(n_cells=n).n_cells == n for n in suggested)
+    with pytest.raises(vf.ParameterError, match="either shape or n_cells"):
+        vf.rhombile((4, 4), n_cells=48)

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from ..defaults import N_CELLS
+from ..defaults import N_CELLS, RHOMBILE_SHAPE
 from ..errors import ParameterError
 from ..validation import lookup
 from .arrays import from_arrays
@@ -29,17 +29,19 @@ class Builder:
     ``make(n_cells, seed)`` builds the tissue without vertex noise (a run adds the noise
     after the stress-free preparation); ``periodic`` says whether it lies in a periodic
     box (only those are prepared stress-free and can be sheared); ``n_cells`` is the
-    fixed number of cells of a small system (None: any number, default 1000).
+    fixed number of cells of a small system (None: any number, ``default`` if none is
+    given).
     """
 
     make: Callable
     periodic: bool
     description: str
     n_cells: int | None = None
+    default: int = N_CELLS
 
     @property
     def default_cells(self) -> int:
-        return N_CELLS if self.n_cells is None else self.n_cells
+        return self.default if self.n_cells is None else self.n_cells
 
     def check_cells(self, name: str, cells: int) -> None:
         """Refuse a number of cells this builder cannot make."""
@@ -56,6 +58,9 @@ INITS = {
                          "periodic honeycomb of regular hexagons"),
     "voronoi": Builder(lambda n, seed: voronoi(n, noise=0.0, seed=seed), True,
                        "random periodic Voronoi tessellation"),
+    "rhombile": Builder(lambda n, seed: rhombile(n_cells=n), True,
+                        "perfect rhombile (calisson) crystal with 6-fold vertices; a multiple "
+                        "of 3 cells", default=3 * RHOMBILE_SHAPE[0] * RHOMBILE_SHAPE[1]),
     "single": Builder(lambda n, seed: single_cell(noise=0.0, seed=seed), False,
                       "one free regular hexagon (no box)", n_cells=1),
     "four": Builder(lambda n, seed: four_cell_cluster(noise=0.0, seed=seed), False,

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..defaults import N_CELLS, NOISE
+from ..defaults import N_CELLS, NOISE, RHOMBILE_SHAPE
 from ..errors import ParameterError
 from ..mesh import Box, Tissue, cell_polygons
 from ..validation import require_integer, require_number
@@ -104,7 +104,8 @@ def hexagonal(n_cells: int | None = None, shape: tuple[int, int] | None = None,
     return Tissue.from_polygons(wrapped_into(positions, box), cells, box)
 
 
-def rhombile(shape: tuple[int, int] = (18, 18), noise: float = 0.0, seed=None) -> Tissue:
+def rhombile(shape: tuple[int, int] | None = None, noise: float = 0.0, seed=None,
+             n_cells: int | None = None) -> Tissue:
     """A perfect periodic rhombile (calisson) tiling of unit-area 60-degree rhombi.
 
     Each hexagon of a ``shape = (nx, ny)`` honeycomb (``ny`` even) is cut into three
@@ -114,8 +115,24 @@ def rhombile(shape: tuple[int, int] = (18, 18), noise: float = 0.0, seed=None) -
     supplement, "Stability of a perfect rhombile pattern".  Its mean cluster
     coordination is Z = 4 and each rhombus has q = 1/2 (edge shape tensor).  The T1
     rules never flip an edge at a many-fold vertex, so the 6-fold vertices persist.
+
+    Give ``shape`` or ``n_cells`` (a multiple of 3 whose third a near-square honeycomb
+    tiles, :func:`hexagonal_shape`); neither: (18, 18), 972 cells.
     """
-    honeycomb = hexagonal(shape=shape, noise=0.0)
+    if shape is not None and n_cells is not None:
+        raise ParameterError("give rhombile either shape or n_cells, not both")
+    if n_cells is not None:
+        n_cells = require_integer("n_cells", n_cells, 1)
+        if n_cells % 3 or _best_honeycomb(n_cells // 3) is None:
+            near = [3 * k for k in range(max(1, n_cells // 3 - 20), n_cells // 3 + 21)
+                    if _best_honeycomb(k)]
+            near = sorted(near, key=lambda n: abs(n - n_cells))[:4]
+            raise ParameterError(
+                f"n_cells = {n_cells} cannot be tiled by rhombi: a rhombile crystal has 3 cells "
+                "per hexagon of a near-square periodic honeycomb; try one of "
+                f"{', '.join(map(str, sorted(near)))} (--cells)")
+        shape = _best_honeycomb(n_cells // 3)
+    honeycomb = hexagonal(shape=RHOMBILE_SHAPE if shape is None else shape, noise=0.0)
     scale = np.sqrt(3.0)  # hexagons of area 3 make rhombi of area 1
     box = honeycomb.box.scaled(scale)
     positions = [honeycomb.positions * scale]
