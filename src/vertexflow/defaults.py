@@ -73,6 +73,22 @@ SHAPE_RAMP_BETA_START = 0.1   #: activity ramp of the small systems (Movies S4-S
 SHAPE_RAMP_BETA_END = 0.5     #: small-system ramp: last beta
 SHAPE_RAMP_DBETA = 0.004      #: small-system ramp: beta increment
 SHAPE_RAMP_T_RELAX = 20000.0  #: small-system ramp: relaxation time after each increment
+#: small-system ramp: Gaussian vertex kick (sqrt(A0)) at the start of every plateau; without
+#: it a relaxed regular hexagon stays regular past beta_1 (docs/theory.md, "A kick")
+SHAPE_RAMP_KICK = 1e-3
+RAMP_KICK = 0.0  #: activity ramp of a sheet: no kick (Movie S1)
+
+
+def activity_ramp_defaults(small_system: bool) -> dict:
+    """The activity-ramp protocol a run gets for what it does not give: Movies S4-S5
+    (0.1 to 0.5 by 0.004, t_relax = 20000, a kick) for a small system (an ``--init`` of a
+    fixed number of cells: single, four, four-periodic), Movie S1 for a sheet."""
+    if small_system:
+        return {"beta_start": SHAPE_RAMP_BETA_START, "beta_end": SHAPE_RAMP_BETA_END,
+                "dbeta": SHAPE_RAMP_DBETA, "t_relax": SHAPE_RAMP_T_RELAX,
+                "kick": SHAPE_RAMP_KICK}
+    return {"beta_start": RAMP_BETA_START, "beta_end": RAMP_BETA_END, "dbeta": RAMP_DBETA,
+            "t_relax": RAMP_T_RELAX, "kick": RAMP_KICK}
 
 
 def frame_every_for(record_every: int) -> int:

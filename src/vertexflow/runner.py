@@ -306,29 +306,35 @@ def resume_shear_ramp(path, progress: bool = False, protocol: dict | None = None
 
 
 # ---------------------------------------------------------------------- activity ramp
-def run_activity_ramp(config: RunConfig, out, beta_start: float = defaults.RAMP_BETA_START,
-                      beta_end: float = defaults.RAMP_BETA_END,
-                      dbeta: float = defaults.RAMP_DBETA, t_relax: float = defaults.RAMP_T_RELAX,
+def run_activity_ramp(config: RunConfig, out, beta_start: float | None = None,
+                      beta_end: float | None = None, dbeta: float | None = None,
+                      t_relax: float | None = None, kick: float | None = None,
                       progress: bool = False, overwrite: bool = False,
                       log: Log = None) -> RunResult:
-    """The activity ramp of Movie S1: beta raised by ``dbeta`` from ``beta_start`` to
-    ``beta_end``, relaxing ``t_relax`` after each step, all in one trajectory (the
-    recorded ``beta`` series says which beta every record has).  ``config.beta`` and
-    ``config.steps`` are replaced by the ramp's first beta and its length.  Every
-    parameter and ``out`` are checked before any work."""
-    betas = activity_betas(beta_start, beta_end, dbeta)
-    relax_steps = _protocol_steps("t_relax", t_relax, config.dt)
+    """The activity ramp: beta raised by ``dbeta`` from ``beta_start`` to ``beta_end``,
+    relaxing ``t_relax`` after each step, with a vertex ``kick`` at the start of every
+    plateau (:class:`~vertexflow.dynamics.ActivityRamp`), all in one trajectory (the
+    recorded ``beta`` series says which beta every record has).  What is not given comes
+    from :func:`vertexflow.defaults.activity_ramp_defaults`: Movies S4-S5 for a small
+    system, Movie S1 for a sheet.  ``config.beta`` and ``config.steps`` are replaced by
+    the ramp's first beta and its length.  Every parameter and ``out`` are checked
+    before any work."""
+    given = {"beta_start": beta_start, "beta_end": beta_end, "dbeta": dbeta,
+             "t_relax": t_relax, "kick": kick}
+    values = defaults.activity_ramp_defaults(builder(config.init).n_cells is not None)
+    values.update({k: v for k, v in given.items() if v is not None})
+    betas = activity_betas(values["beta_start"], values["beta_end"], values["dbeta"])
+    relax_steps = _protocol_steps("t_relax", values["t_relax"], config.dt)
     if relax_steps % config.record_every:
         raise ParameterError(
-            f"t_relax = {t_relax} is {relax_steps} steps, not a multiple of record_every = "
-            f"{config.record_every}; choose t_relax or --record-every so that it is"
+            f"t_relax = {values['t_relax']} is {relax_steps} steps, not a multiple of "
+            f"record_every = {config.record_every}; choose t_relax or --record-every so that it is"
         )
-    ramp = ActivityRamp(betas, relax_steps)
-    config = config.replace(beta=float(betas[0]), steps=ramp.n_steps)
-    protocol = {"kind": "activity_ramp", "beta_start": beta_start, "beta_end": beta_end,
-                "dbeta": dbeta, "t_relax": t_relax, "relax_steps": relax_steps}
-    check_output(out, overwrite)
     config = with_seed(config)
+    ramp = ActivityRamp(betas, relax_steps, values["kick"], config.seed)
+    config = config.replace(beta=float(betas[0]), steps=ramp.n_steps)
+    protocol = {"kind": "activity_ramp", **values, "relax_steps": relax_steps}
+    check_output(out, overwrite)
     tissue, preparation = prepared_tissue(config, log)
     sim = simulation_from_config(tissue, config)
     with _create(out, tissue, sim, config, preparation, overwrite, protocol) as writer:
@@ -344,7 +350,8 @@ def resume_activity_ramp(path, progress: bool = False, protocol: dict | None = N
     writer, sim, config, stored = _resumed(path, kind="activity_ramp", overrides=overrides,
                                            protocol_overrides=protocol)
     ramp = ActivityRamp(activity_betas(stored["beta_start"], stored["beta_end"],
-                                       stored["dbeta"]), stored["relax_steps"])
+                                       stored["dbeta"]), stored["relax_steps"],
+                        stored.get("kick", 0.0), config.seed)
     with writer:
         obs = sim.run(max(0, ramp.n_steps - sim.step), writers=[writer], updaters=[ramp],
                       progress=progress)

@@ -10,12 +10,21 @@ from ..runner import resume_activity_ramp, run_activity_ramp
 from .common import (add_protocol_options, add_run_options, config_values, protocol_values,
                      run_config)
 
-#: The options of the ramp: (flag, default, help).
+def _both(key: str) -> str:
+    """The two defaults of a ramp option, for its help."""
+    sheet = defaults.activity_ramp_defaults(False)[key]
+    small = defaults.activity_ramp_defaults(True)[key]
+    return f"{sheet:g} for a sheet, {small:g} for --init single, four, four-periodic"
+
+
+#: The options of the ramp: (flag, default as the help gives it, help); what is not given
+#: comes from vertexflow.defaults.activity_ramp_defaults (Movie S1 or Movies S4-S5).
 OPTIONS = (
-    ("--beta-start", defaults.RAMP_BETA_START, "first beta, in K_A A0"),
-    ("--beta-end", defaults.RAMP_BETA_END, "last beta"),
-    ("--dbeta", defaults.RAMP_DBETA, "beta increment"),
-    ("--t-relax", defaults.RAMP_T_RELAX, "relaxation time after each increment, gamma/(K_A A0)"),
+    ("--beta-start", _both("beta_start"), "first beta, in K_A A0"),
+    ("--beta-end", _both("beta_end"), "last beta"),
+    ("--dbeta", _both("dbeta"), "beta increment"),
+    ("--t-relax", _both("t_relax"), "relaxation time after each increment, gamma/(K_A A0)"),
+    ("--kick", _both("kick"), "Gaussian vertex kick at the start of every plateau, sqrt(A0)"),
 )
 
 #: Names of the command; the second is deprecated and goes in the next release.
@@ -25,7 +34,7 @@ NAMES = ("activity-ramp", "ramp")
 def add_parsers(sub) -> dict:
     ramp = sub.add_parser(
         NAMES[0], aliases=[NAMES[1]],
-        help="activity ramp: beta raised step by step (Movie S1); "
+        help="activity ramp: beta raised step by step (Movies S1, S4-S5); "
              f"'{NAMES[1]}' is an alias kept for one release",
         description="Raise beta by --dbeta from --beta-start to --beta-end, relaxing "
                     "--t-relax after each step, in one trajectory.  'vertexflow ramp' is the "
@@ -51,7 +60,7 @@ def cmd_activity_ramp(args) -> int:
     else:
         result = run_activity_ramp(run_config(args), args.out, progress=progress,
                                    overwrite=args.overwrite, log=print,
-                                   **protocol_values(args, OPTIONS))
+                                   **protocol_values(args, OPTIONS, given_only=True))
     obs = result.observables
     print(f"done: beta = {obs['beta']:g} at step {obs['step']}; results written to {result.path}")
     return 0

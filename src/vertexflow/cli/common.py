@@ -85,7 +85,8 @@ def add_protocol_options(parser, options) -> None:
     when not given, so that a resume can tell the options given (which must repeat the
     stored protocol) from the defaults (:func:`protocol_values`)."""
     for flag, default, text in options:
-        parser.add_argument(flag, type=float, default=None, help=f"{text} (default {default:g})")
+        shown = default if isinstance(default, str) else format(default, "g")
+        parser.add_argument(flag, type=float, default=None, help=f"{text} (default {shown})")
 
 
 def protocol_values(args, options, given_only: bool = False) -> dict:

@@ -14,9 +14,11 @@ from ..plot.tissue import COLORS  # matplotlib itself is imported by the command
 
 
 def add_parsers(sub) -> dict:
-    plot = sub.add_parser("plot", help="draw a frame (or the observables) to an image",
-                          description="Draw a frame of a trajectory, or its observables.")
-    plot.add_argument("path", help="trajectory file")
+    plot = sub.add_parser("plot", help="draw a frame (or the observables, or ramps) to an image",
+                          description="Draw a frame of a trajectory, or its observables, or "
+                                      "(--ramps) activity ramps beside the theory.")
+    plot.add_argument("path", nargs="+",
+                      help="trajectory file (with --ramps: one or more activity ramps)")
     plot.add_argument("-o", "--output", default="snapshot.png", help="image file (default snapshot.png)")
     plot.add_argument("--frame", type=int, default=-1, help="frame index (default -1: the last)")
     plot.add_argument("--color", default="q", choices=COLORS, help="cell colouring (default q)")
@@ -26,6 +28,10 @@ def add_parsers(sub) -> dict:
                       help="do not mark vertices with Z_i > 3")
     plot.add_argument("--observables", action="store_true",
                       help="plot the time series of the recorded observables instead")
+    plot.add_argument("--ramps", action="store_true",
+                      help="activity ramps (vertexflow activity-ramp): q, L_min, edges per cell "
+                           "and theta_M at the end of every plateau against beta, with the "
+                           "single-cell theory (supplement Fig. S5)")
     plot.add_argument("--dpi", type=int, default=100,
                       help=f"resolution in dots per inch, 10 to {MAX_DPI} (default 100)")
     plot.set_defaults(handler=cmd_plot)
@@ -87,14 +93,23 @@ def cmd_plot(args) -> int:
 
     require_integer("--dpi", args.dpi, 10, MAX_DPI, "larger images take gigabytes")
     output = image_path(args.output)
-    with open_trajectory(args.path) as traj:
+    if args.ramps:
+        from ..plot import plot_ramp_files
+
+        plot_ramp_files(args.path).savefig(output, dpi=args.dpi)
+        print(f"wrote {output}")
+        return 0
+    if len(args.path) > 1:
+        raise ParameterError(f"{len(args.path)} files given; plot draws one trajectory (or, "
+                             "with --ramps, several activity ramps)")
+    with open_trajectory(args.path[0]) as traj:
         traj.verify()  # every checksum, so that damaged bytes anywhere are reported
         if args.observables:
             fig = plot_observables(traj)
         else:
             if not -traj.n_frames <= args.frame < traj.n_frames:
                 raise ParameterError(
-                    f"--frame {args.frame} is out of range: {args.path!r} has {traj.n_frames} "
+                    f"--frame {args.frame} is out of range: {args.path[0]!r} has {traj.n_frames} "
                     f"frames (use 0..{traj.n_frames - 1} or -1 for the last)"
                 )
             fig = Figure(figsize=(6.4, 6))

@@ -42,14 +42,17 @@ def activity_betas(beta_start: float = defaults.RAMP_BETA_START,
 
 class ActivityRamp(Updater):
     """Raise the activity step by step: ``beta = betas[k]`` from step ``k * relax_steps``
-    on (Movie S1; beta in units of K_A A0).
+    on (Movie S1, Movies S4-S5; beta in units of K_A A0).
 
-    The ramp is over after ``len(betas) * relax_steps`` steps (:attr:`n_steps`); run the
-    simulation that long.  When a run starts, the simulation gets the beta of its step,
-    so that a resumed ramp continues where it stopped.
+    ``kick`` (sqrt(A0)): Gaussian vertex noise added at the start of every plateau k,
+    drawn by :func:`vertexflow.tissues.perturb` from ``[seed, k]`` (0: none), as in
+    :func:`shape_ramp`.  The ramp is over after ``len(betas) * relax_steps`` steps
+    (:attr:`n_steps`); run the simulation that long.  When a run starts, the simulation
+    gets the beta of its step (and no kick), so that a resumed ramp continues exactly
+    where it stopped: a plateau's kick comes from the updater firing at its first step.
     """
 
-    def __init__(self, betas, relax_steps: int):
+    def __init__(self, betas, relax_steps: int, kick: float = 0.0, seed=None):
         self.betas = np.asarray(betas, dtype=np.float64)
         if self.betas.ndim != 1 or self.betas.size == 0:
             raise ParameterError(f"betas has shape {self.betas.shape}; expected a 1-D list of "
@@ -57,6 +60,10 @@ class ActivityRamp(Updater):
         for b in self.betas:
             require_number("beta", float(b))
         self.relax_steps = require_integer("relax_steps", relax_steps, 1)
+        self.kick = require_number("kick", kick, minimum=0)
+        if self.kick and seed is None:
+            raise ParameterError("a kick needs a seed, so that the ramp can be resumed; pass seed=")
+        self.seed = seed
         self.trigger = Periodic(self.relax_steps)
 
     @property
@@ -65,11 +72,16 @@ class ActivityRamp(Updater):
         return self.relax_steps * len(self.betas)
 
     def attach(self, sim) -> None:
-        self.update(sim)
+        sim.set_beta(float(self.betas[self._plateau(sim.step)]))
 
     def update(self, sim) -> None:
-        k = min(sim.step // self.relax_steps, len(self.betas) - 1)
+        k = self._plateau(sim.step)
         sim.set_beta(float(self.betas[k]))
+        if self.kick and sim.step % self.relax_steps == 0 and sim.step < self.n_steps:
+            perturb(sim.tissue, self.kick, [int(self.seed), k])
+
+    def _plateau(self, step: int) -> int:
+        return min(step // self.relax_steps, len(self.betas) - 1)
 
 
 @dataclass
@@ -130,12 +142,49 @@ def shape_ramp(sim, betas, relax_steps: int, threshold: float = defaults.Z_THRES
                 raise
             error = f"beta = {beta:g}: {exc}"
             break
-        obs = sim.measure()
-        t = sim.tissue
-        geom = sim.model.geometry(t)
-        rows.append((beta, obs["q"], min_edge_length(t, geom), edges_per_cell(t, threshold, geom),
-                     min_cell_angle(t, threshold, geom), obs["Z"], obs["n_T1"]))
+        rows.append(_plateau_end(beta, sim.tissue, sim.model, sim.measure(), threshold))
         if keep_tissues:
-            tissues.append(t.copy())
+            tissues.append(sim.tissue.copy())
+    return _shape_ramp(rows, tissues, error)
+
+
+def _plateau_end(beta, tissue, model, obs, threshold: float) -> tuple:
+    """One row of a :class:`ShapeRamp`: the measurements at the end of a plateau."""
+    geom = model.geometry(tissue)
+    return (beta, obs["q"], min_edge_length(tissue, geom), edges_per_cell(tissue, threshold, geom),
+            min_cell_angle(tissue, threshold, geom), obs["Z"], obs["n_T1"])
+
+
+def _shape_ramp(rows, tissues=(), error=None) -> ShapeRamp:
     cols = [np.array(c) for c in zip(*rows)] if rows else [np.empty(0)] * 7
-    return ShapeRamp(*cols, tissues=tissues, error=error)
+    return ShapeRamp(*cols, tissues=list(tissues), error=error)
+
+
+def shape_ramp_of(trajectory, threshold: float = defaults.Z_THRESHOLD) -> ShapeRamp:
+    """The :class:`ShapeRamp` of an activity-ramp trajectory (``vertexflow activity-ramp``,
+    an open :class:`~vertexflow.io.Trajectory`): for every plateau, its last stored frame
+    (the plateau's end when ``frame_every`` divides the plateau, as by default) measured
+    as :func:`shape_ramp` measures, with the observables recorded at that step.  Plateaus
+    without a frame are left out."""
+    protocol = trajectory.protocol
+    if protocol.get("kind") != "activity_ramp":
+        raise ParameterError(f"{trajectory.path!r} is not an activity ramp (its protocol is "
+                             f"{protocol.get('kind', 'a plain run')!r}); make one with "
+                             "vertexflow activity-ramp")
+    relax = int(protocol["relax_steps"])
+    obs = trajectory.observables
+    steps = trajectory.frame_steps
+    rows, seen = [], set()
+    for index in range(len(steps) - 1, -1, -1):  # the last frame of every plateau
+        step = int(steps[index])
+        plateau = (step - 1) // relax if step else 0
+        if plateau in seen:
+            continue
+        seen.add(plateau)
+        record = int(np.searchsorted(obs["step"], step))
+        if record == len(obs["step"]) or obs["step"][record] != step:
+            continue
+        values = {name: obs[name][record] for name in ("q", "Z", "n_T1")}
+        rows.append(_plateau_end(float(obs["beta"][record]), trajectory.frame(index),
+                                 trajectory.model_at(step), values, threshold))
+    return _shape_ramp(rows[::-1])

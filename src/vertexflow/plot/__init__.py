@@ -3,8 +3,8 @@ movies, small-system ramps beside the theory.  Nothing here changes matplotlib's
 
 from .movie import write_movie
 from .series import plot_observables
-from .theory import plot_shape_ramps, theory_curves
+from .theory import plot_ramp_files, plot_shape_ramps, theory_curves
 from .tissue import COLORS, TissueDrawing, cell_values, draw_tissue, frame_title, plot_frame
 
 __all__ = ["COLORS", "TissueDrawing", "cell_values", "draw_tissue", "frame_title", "plot_frame",
-           "plot_observables", "plot_shape_ramps", "theory_curves", "write_movie"]
+           "plot_observables", "plot_ramp_files", "plot_shape_ramps", "theory_curves", "write_movie"]

@@ -81,3 +81,32 @@ def plot_shape_ramps(ramps: dict, K_P: float = 0.02, P0: float = 1.0, fig=None):
                  "dashed: edge collapse of the free cell", fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def plot_ramp_files(paths, fig=None):
+    """Every activity-ramp trajectory of ``paths`` (``vertexflow activity-ramp``) measured
+    at the end of its plateaus (:func:`~vertexflow.dynamics.shape_ramp_of`), labelled by its
+    tissue, and drawn by :func:`plot_shape_ramps` beside the theory of their common K_P and
+    P0 (``vertexflow plot --ramps``).  Returns the Figure."""
+    from pathlib import Path
+
+    from ..dynamics import shape_ramp_of
+    from ..io import open_trajectory
+
+    ramps, models = {}, set()
+    for path in paths:
+        with open_trajectory(path) as traj:
+            traj.verify()
+            ramp = shape_ramp_of(traj)
+            if ramp.beta.size == 0:
+                raise ParameterError(f"{path!r} holds no finished plateau yet; let the ramp run "
+                                     "(or resume it) first")
+            init, cells = traj.params["init"], traj.params["cells"]
+            label = f"{init}, {cells} cell{'s' if cells > 1 else ''} ({Path(path).name})"
+            ramps[label] = ramp
+            models.add((traj.model.K_P, traj.model.P0))
+    if len(models) > 1:
+        raise ParameterError(f"the ramps have different (K_P, P0): {sorted(models)}; plot ramps "
+                             "of one parameter set together, since the theory curves need one")
+    K_P, P0 = models.pop()
+    return plot_shape_ramps(ramps, K_P=K_P, P0=P0, fig=fig)
