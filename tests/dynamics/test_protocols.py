@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import vertexflow as vf
+from vertexflow import defaults
 from vertexflow.config import RunConfig
 from vertexflow.runner import resume_activity_ramp, run_activity_ramp
 
@@ -90,3 +91,68 @@ def test_shape_ramp_stops_at_a_blow_up_only_when_asked():
         shape_ramp(sim(), [0.1, 5.0], 50_000)
     stopped = shape_ramp(sim(), [0.1, 5.0, 0.1], 50_000, stop_on_blow_up=True)
     assert stopped.beta.tolist() == [0.1] and stopped.error.startswith("beta = 5: the run blew up")
+
+
+# ------------------------------------------------ activity ramps of the small systems
+def _small_ramp(tmp_path, name, **protocol):
+    """A short ramp of the free 2 x 2 cluster: t_relax = 3 (300 steps) per plateau."""
+    config = RunConfig(init="four", seed=3, record_every=100, frame_every=100)
+    return run_activity_ramp(config, tmp_path / name, **{"beta_start": 0.2, "beta_end": 0.3,
+                                                          "dbeta": 0.05, "t_relax": 3.0,
+                                                          **protocol})
+
+
+def test_small_system_ramps_take_the_protocol_of_movies_s4_s5(tmp_path):
+    config = RunConfig(init="single", seed=2, record_every=10, frame_every=10)
+    result = run_activity_ramp(config, tmp_path / "single.h5", t_relax=0.1)
+    with vf.open_trajectory(result.path) as traj:
+        assert traj.protocol["beta_start"] == defaults.SHAPE_RAMP_BETA_START == 0.1
+        assert traj.protocol["dbeta"] == defaults.SHAPE_RAMP_DBETA == 0.004
+        assert traj.protocol["kick"] == defaults.SHAPE_RAMP_KICK > 0
+        assert traj.observables["beta"][-1] == pytest.approx(0.5)
+    sheet = run_activity_ramp(RunConfig(cells=16, seed=2), tmp_path / "sheet.h5", beta_end=0.17)
+    with vf.open_trajectory(sheet.path) as traj:
+        assert traj.protocol["kick"] == 0.0 and traj.protocol["t_relax"] == defaults.RAMP_T_RELAX
+
+
+def test_kicked_ramp_resumes_bitwise_and_matches_shape_ramp(tmp_path):
+    from vertexflow.dynamics import shape_ramp, shape_ramp_of
+    from vertexflow.runner import prepared_tissue, simulation_from_config
+
+    full = _small_ramp(tmp_path, "full.h5", kick=1e-3)
+    part = _small_ramp(tmp_path, "part.h5", kick=1e-3)
+    with h5py.File(part.path, "r+") as f:  # killed at step 300, a plateau's first step
+        for group in ("frames", "observables"):
+            keep = int(np.count_nonzero(f[group]["step"][...] <= 300))
+            for ds in f[group].values():
+                ds.resize(keep, axis=0)
+    resume_activity_ramp(part.path, progress=False)
+    with vf.open_trajectory(full.path) as a, vf.open_trajectory(part.path) as b:
+        np.testing.assert_array_equal(a.frame(-1).positions, b.frame(-1).positions)
+        from_file = shape_ramp_of(a)
+    # the same ramp in memory: the kick of plateau k drawn from [seed, k] in both
+    config = full.config.replace(beta=0.2)
+    tissue, _ = prepared_tissue(config)
+    in_memory = shape_ramp(simulation_from_config(tissue, config), [0.2, 0.25, 0.3], 300,
+                           kick=1e-3, seed=config.seed)
+    for name in ("beta", "q", "L_min", "edges_per_cell", "theta_M", "Z", "n_T1"):
+        np.testing.assert_allclose(getattr(from_file, name), getattr(in_memory, name),
+                                   rtol=1e-12, atol=1e-12, err_msg=name)
+    unkicked = _small_ramp(tmp_path, "none.h5", kick=0.0)
+    with vf.open_trajectory(unkicked.path) as traj:
+        assert not np.array_equal(traj.frame(-1).positions, vf.open_trajectory(full.path).frame(-1).positions)
+
+
+def test_plot_ramps_draws_several_systems_and_refuses_a_plain_run(tmp_path, capsys):
+    ramp = _small_ramp(tmp_path, "four.h5")
+    code, out, err = run_cli(capsys, "plot", "--ramps", ramp.path, ramp.path,
+                             "-o", tmp_path / "ramps.png")
+    assert code == 0, err
+    assert (tmp_path / "ramps.png").stat().st_size > 10_000
+    plain = tmp_path / "plain.h5"
+    assert run_cli(capsys, "run", "--init", "single", "--steps", "10", "--out", plain,
+                   "--quiet")[0] == 0
+    code, out, err = run_cli(capsys, "plot", "--ramps", plain, "-o", tmp_path / "x.png")
+    assert code == 2 and "is not an activity ramp" in err and "vertexflow activity-ramp" in err
+    code, out, err = run_cli(capsys, "plot", plain, plain, "-o", tmp_path / "x.png")
+    assert code == 2 and "2 files given" in err

@@ -1,4 +1,5 @@
-"""``vertexflow activity-ramp``: beta raised step by step in one trajectory (Movie S1).
+"""``vertexflow activity-ramp``: beta raised step by step in one trajectory (Movie S1 for a
+sheet, Movies S4-S5 for the small systems).
 
 ``vertexflow ramp`` is the old name, kept as an alias for one release.
 """
