@@ -12,6 +12,15 @@ from vertexflow.runner import resume_activity_ramp, run_activity_ramp
 from conftest import run_cli
 
 
+def _truncate(path, step: int) -> None:
+    """Cut a trajectory back to ``step`` as if the run had been killed there."""
+    with h5py.File(path, "r+") as f:
+        for group in ("frames", "observables"):
+            keep = int(np.count_nonzero(f[group]["step"][...] <= step))
+            for ds in f[group].values():
+                ds.resize(keep, axis=0)
+
+
 def test_activity_ramp_records_beta_and_resumes(tmp_path):
     config = RunConfig(cells=100, seed=4, record_every=100, frame_every=100)
     full = run_activity_ramp(config, tmp_path / "full.h5", 0.2, 0.24, 0.02, 3.0,
@@ -26,12 +35,7 @@ def test_activity_ramp_records_beta_and_resumes(tmp_path):
         assert obs["step"][-1] == 900
     short = run_activity_ramp(config, tmp_path / "part.h5", 0.2, 0.24, 0.02, 3.0,
                               progress=False)
-    # truncate the file back to step 500 as if the run had been killed, then resume
-    with h5py.File(short.path, "r+") as f:
-        for group in ("frames", "observables"):
-            keep = int(np.count_nonzero(f[group]["step"][...] <= 500))
-            for ds in f[group].values():
-                ds.resize(keep, axis=0)
+    _truncate(short.path, 500)
     resume_activity_ramp(short.path, progress=False)
     with vf.open_trajectory(full.path) as a, vf.open_trajectory(short.path) as b:
         for name in ("step", "beta", "q", "stress"):
@@ -121,11 +125,7 @@ def test_kicked_ramp_resumes_bitwise_and_matches_shape_ramp(tmp_path):
 
     full = _small_ramp(tmp_path, "full.h5", kick=1e-3)
     part = _small_ramp(tmp_path, "part.h5", kick=1e-3)
-    with h5py.File(part.path, "r+") as f:  # killed at step 300, a plateau's first step
-        for group in ("frames", "observables"):
-            keep = int(np.count_nonzero(f[group]["step"][...] <= 300))
-            for ds in f[group].values():
-                ds.resize(keep, axis=0)
+    _truncate(part.path, 300)  # killed at a plateau's first step
     resume_activity_ramp(part.path, progress=False)
     with vf.open_trajectory(full.path) as a, vf.open_trajectory(part.path) as b:
         np.testing.assert_array_equal(a.frame(-1).positions, b.frame(-1).positions)
