@@ -77,6 +77,12 @@ SHAPE_RAMP_T_RELAX = 20000.0  #: small-system ramp: relaxation time after each i
 #: it a relaxed regular hexagon stays regular past beta_1 (docs/theory.md, "A kick")
 SHAPE_RAMP_KICK = 1e-3
 RAMP_KICK = 0.0  #: activity ramp of a sheet: no kick (Movie S1)
+#: Small-system ramp from the command line: record every 10^4 steps (t = 100) and store a
+#: frame every 10^5 (t = 1000), or the largest divisor of the plateau below these, unless
+#: told otherwise: a plateau is 2e6 steps, and records every 100 steps would make a
+#: single-cell ramp a 500 MB file that spends most of its time writing.
+SHAPE_RAMP_RECORD_EVERY = 10_000
+SHAPE_RAMP_FRAME_EVERY = 100_000
 
 
 def activity_ramp_defaults(small_system: bool) -> dict:

@@ -10,6 +10,7 @@ the messages the command line prints.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
@@ -310,21 +311,28 @@ def run_activity_ramp(config: RunConfig, out, beta_start: float | None = None,
                       beta_end: float | None = None, dbeta: float | None = None,
                       t_relax: float | None = None, kick: float | None = None,
                       progress: bool = False, overwrite: bool = False,
-                      log: Log = None) -> RunResult:
+                      log: Log = None, sparse_records: bool = False) -> RunResult:
     """The activity ramp: beta raised by ``dbeta`` from ``beta_start`` to ``beta_end``,
     relaxing ``t_relax`` after each step, with a vertex ``kick`` at the start of every
     plateau (:class:`~vertexflow.dynamics.ActivityRamp`), all in one trajectory (the
     recorded ``beta`` series says which beta every record has).  What is not given comes
     from :func:`vertexflow.defaults.activity_ramp_defaults`: Movies S4-S5 for a small
     system, Movie S1 for a sheet.  ``config.beta`` and ``config.steps`` are replaced by
-    the ramp's first beta and its length.  Every parameter and ``out`` are checked
-    before any work."""
+    the ramp's first beta and its length.  ``sparse_records`` replaces the record and
+    frame intervals by the largest divisors of the plateau up to
+    :data:`~vertexflow.defaults.SHAPE_RAMP_RECORD_EVERY` and ``SHAPE_RAMP_FRAME_EVERY``
+    (the command line does so for a small system when neither is given).  Every
+    parameter and ``out`` are checked before any work."""
     given = {"beta_start": beta_start, "beta_end": beta_end, "dbeta": dbeta,
              "t_relax": t_relax, "kick": kick}
     values = defaults.activity_ramp_defaults(builder(config.init).n_cells is not None)
     values.update({k: v for k, v in given.items() if v is not None})
     betas = activity_betas(values["beta_start"], values["beta_end"], values["dbeta"])
     relax_steps = _protocol_steps("t_relax", values["t_relax"], config.dt)
+    if sparse_records:
+        config = config.replace(
+            record_every=math.gcd(relax_steps, defaults.SHAPE_RAMP_RECORD_EVERY),
+            frame_every=math.gcd(relax_steps, defaults.SHAPE_RAMP_FRAME_EVERY))
     if relax_steps % config.record_every:
         raise ParameterError(
             f"t_relax = {values['t_relax']} is {relax_steps} steps, not a multiple of "

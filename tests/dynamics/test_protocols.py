@@ -156,3 +156,19 @@ def test_plot_ramps_draws_several_systems_and_refuses_a_plain_run(tmp_path, caps
     assert code == 2 and "is not an activity ramp" in err and "vertexflow activity-ramp" in err
     code, out, err = run_cli(capsys, "plot", plain, plain, "-o", tmp_path / "x.png")
     assert code == 2 and "2 files given" in err
+
+
+def test_small_system_ramp_records_sparsely_unless_told(tmp_path, capsys):
+    out = tmp_path / "single.h5"
+    code, _, err = run_cli(capsys, "activity-ramp", "--init", "single", "--t-relax", "200",
+                           "--beta-start", "0.2", "--beta-end", "0.2", "--out", out, "--quiet")
+    assert code == 0, err
+    with vf.open_trajectory(out) as traj:  # a plateau of 20000 steps
+        assert traj.params["record_every"] == defaults.SHAPE_RAMP_RECORD_EVERY == 10_000
+        assert traj.params["frame_every"] == 20_000 and traj.frame_steps.tolist() == [0, 20_000]
+    code, _, err = run_cli(capsys, "activity-ramp", "--init", "single", "--t-relax", "200",
+                           "--beta-start", "0.2", "--beta-end", "0.2", "--out", out, "--quiet",
+                           "--overwrite", "--record-every", "500")
+    assert code == 0, err
+    with vf.open_trajectory(out) as traj:
+        assert traj.params["record_every"] == 500 and traj.n_records == 41

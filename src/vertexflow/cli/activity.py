@@ -8,8 +8,9 @@ from __future__ import annotations
 
 from .. import defaults
 from ..runner import resume_activity_ramp, run_activity_ramp
-from .common import (add_protocol_options, add_run_options, config_values, protocol_values,
-                     run_config)
+from ..tissues import builder
+from .common import (add_protocol_options, add_run_options, config_values,
+                     protocol_values, run_config)
 
 def _both(key: str) -> str:
     """The two defaults of a ramp option, for its help."""
@@ -59,8 +60,12 @@ def cmd_activity_ramp(args) -> int:
                                       protocol=protocol_values(args, OPTIONS, given_only=True),
                                       overrides=config_values(args))
     else:
-        result = run_activity_ramp(run_config(args), args.out, progress=progress,
-                                   overwrite=args.overwrite, log=print,
+        config = run_config(args)
+        given = config_values(args)
+        sparse = (builder(config.init).n_cells is not None and "record_every" not in given
+                  and "frame_every" not in given)
+        result = run_activity_ramp(config, args.out, progress=progress,
+                                   overwrite=args.overwrite, log=print, sparse_records=sparse,
                                    **protocol_values(args, OPTIONS, given_only=True))
     obs = result.observables
     print(f"done: beta = {obs['beta']:g} at step {obs['step']}; results written to {result.path}")
