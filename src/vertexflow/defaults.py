@@ -77,3 +77,12 @@ def frame_every_for(record_every: int) -> int:
     """The default frame interval: the smallest multiple of ``record_every`` that is at
     least :data:`FRAME_STEPS` (1000 for the default record interval of 100)."""
     return -(-FRAME_STEPS // record_every) * record_every
+
+# ---------------------------------------------------------------- sweeps (docs/sweeps.md)
+SWEEP_WINDOW = 100.0     #: time at the end of a run over which a sweep averages observables
+MAX_SWEEP_POINTS = 10**6  #: most points of one sweep (one file of results per point)
+#: Classification of a point (Fig. 2f; docs/sweeps.md, "Phases"):
+FLUID_K_T1 = 3e-4        #: fluid: steady-state k_T1 at least this (per cell per unit time) ...
+SOLID_G_SIGMAS = 2.0     #: ... and G_xy (if measured) not this many standard errors above 0
+RHOMBILE_Z = 3.05        #: rhombile solid: a solid whose mean coordination Z exceeds this
+ANISOTROPIC_Q = 0.2      #: anisotropic solid: a solid (not rhombile) whose mean q exceeds this

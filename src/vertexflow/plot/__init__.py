@@ -3,8 +3,9 @@ movies, small-system ramps beside the theory.  Nothing here changes matplotlib's
 
 from .movie import write_movie
 from .series import plot_observables
+from .sweeps import plot_curves, plot_phase_diagram
 from .theory import plot_shape_ramps, theory_curves
 from .tissue import COLORS, TissueDrawing, cell_values, draw_tissue, frame_title, plot_frame
 
 __all__ = ["COLORS", "TissueDrawing", "cell_values", "draw_tissue", "frame_title", "plot_frame",
-           "plot_observables", "plot_shape_ramps", "theory_curves", "write_movie"]
+           "plot_curves", "plot_observables", "plot_phase_diagram", "plot_shape_ramps", "theory_curves", "write_movie"]
