@@ -85,4 +85,6 @@ MAX_SWEEP_POINTS = 10**6  #: most points of one sweep (one file of results per p
 FLUID_K_T1 = 3e-4        #: fluid: steady-state k_T1 at least this (per cell per unit time) ...
 SOLID_G_SIGMAS = 2.0     #: ... and G_xy (if measured) not this many standard errors above 0
 RHOMBILE_Z = 3.05        #: rhombile solid: a solid whose mean coordination Z exceeds this
-ANISOTROPIC_Q = 0.2      #: anisotropic solid: a solid (not rhombile) whose mean q exceeds this
+#: anisotropic solid: a solid (not rhombile) whose mean q exceeds the sweep's q at its
+#: smallest beta (same other parameters; a Voronoi start has q = 0.19 at beta = 0) by this
+ANISOTROPIC_DQ = 0.05

@@ -93,8 +93,7 @@ def plot_curves(ds):
     inits = list(ds["init"].values) if "init" in ds.dims else [None]
     panels = [(n, l) for n, l in CURVE_PANELS if n in ds or f"{n}_mean" in ds]
     fig = _figure((4 * min(3, len(panels)), 3 * -(-len(panels) // 3)))
-    axes = np.atleast_1d(fig.subplots(-(-len(panels) // 3), min(3, len(panels)),
-                                      sharex=True)).ravel()
+    axes = np.atleast_1d(fig.subplots(-(-len(panels) // 3), min(3, len(panels)))).ravel()
     for ax, (name, label) in zip(axes, panels):
         for init in inits:
             part = ds if init is None else ds.sel(init=init)

@@ -58,8 +58,8 @@ def _client(scheduler: str | None, workers: int | None):
     if scheduler is not None:
         return Client(scheduler, timeout="20s"), None
     cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                           processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR)
+                           processes=True, dashboard_address=":0",
+                           silence_logs=logging.CRITICAL)  # a failed point is in its record
     return Client(cluster), cluster
 
 

@@ -8,9 +8,11 @@ seed is a grid key; thresholds in :mod:`vertexflow.defaults`; docs/sweeps.md, "P
    neighbours and the tissue does not resist shear (main text, beta > beta_3);
 2. **rhombile solid**: a solid whose mean vertex coordination ``Z > RHOMBILE_Z``:
    many-fold vertices (main text, beta_2 < beta < beta_3);
-3. **anisotropic solid**: a solid with elongated cells, mean ``q > ANISOTROPIC_Q``
-   (beta_1 < beta < beta_2; a Voronoi start has q = 0.16 while isotropic, so the
-   threshold lies above that);
+3. **anisotropic solid**: a solid whose cells are elongated by the activity: its mean q
+   exceeds the q at the sweep's smallest beta (the same other parameters: P0, init, ...)
+   by more than ``ANISOTROPIC_DQ`` (beta_1 < beta < beta_2; the reference is needed since
+   an irregular Voronoi start has q = 0.16 to 0.19 without any activity); without beta
+   in the grid the reference is q = 0, the regular hexagon's;
 4. **isotropic solid**: every other point with values.
 
 A point without values (failed, or not run) has the phase "" (unknown).
@@ -67,12 +69,14 @@ def classify(ds):
     DataArray over its grid dimensions (seed averaged out where it is one)."""
     q, Z, k_T1 = value(ds, "q"), value(ds, "Z"), value(ds, "k_T1")
     flowing = k_T1 >= defaults.FLUID_K_T1
-    if "G_xy" in ds:
+    if "G_xy" in ds or "G_xy_mean" in ds:
         G = value(ds, "G_xy")
         flowing = flowing & ~(G > defaults.SOLID_G_SIGMAS * _shear_error(ds))
     known = q.notnull() & Z.notnull() & k_T1.notnull()
+    q_ref = q.isel(beta=0) if "beta" in q.dims else 0.0
+    elongated = (q - q_ref > defaults.ANISOTROPIC_DQ).transpose(*q.dims)
     phase = np.where(flowing, PHASES[3], np.where(Z > defaults.RHOMBILE_Z, PHASES[2],
-                     np.where(q > defaults.ANISOTROPIC_Q, PHASES[1], PHASES[0])))
+                     np.where(elongated, PHASES[1], PHASES[0])))
     return q.copy(data=np.where(known, phase, "")).rename("phase")
 
 

@@ -169,7 +169,17 @@ class Sweep:
                         1, defaults.MAX_SWEEP_POINTS, "split the sweep into several files")
         sweep = cls(run, grid, Measure.from_dict(data.get("measure", {})), text)
         sweep.check()
-        return sweep
+        return sweep if text else cls(run, grid, sweep.measure, sweep.to_toml())
+
+    def to_toml(self) -> str:
+        """The sweep as a TOML file (the grid as lists; [measure] in full), which
+        :func:`load_sweep` reads back to an equal sweep."""
+        def table(name: str, values: dict) -> list[str]:
+            return [f"[{name}]", *(f"{key} = {json.dumps(value)}" for key, value in values.items())]
+
+        grid = {key: list(values) for key, values in self.grid.items()}
+        return "\n".join(table("run", self.run) + [""] + table("grid", grid) + [""]
+                         + table("measure", self.measure.to_dict())) + "\n"
 
     def check(self) -> None:
         """Refuse a grid value that is invalid at every point it appears in."""
