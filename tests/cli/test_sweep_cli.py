@@ -33,6 +33,14 @@ def test_missing_inputs_exit_2(tmp_path, capsys):
     code, _, err = run_cli(capsys, "sweep", tmp_path / "s.toml", "--out", tmp_path / "o",
                            "--workers", "0")
     assert code == 2 and "--workers = 0" in err
+    code, _, err = run_cli(capsys, "sweep", tmp_path / "s.toml", "--out", tmp_path / "o",
+                           "--scheduler", "nonsense://", "--quiet")
+    assert code == 2 and "cannot reach a Dask scheduler at 'nonsense://'" in err
+    assert len(err.strip().splitlines()) == 1
+    code, _, err = run_cli(capsys, "curves", tmp_path / "o", "-o", tmp_path / "f.xyz")
+    assert code == 2 and "'.xyz' is not an image format" in err
+    code, _, err = run_cli(capsys, "curves", tmp_path / "s.toml")
+    assert code == 2 and "is not a netCDF file" in err
 
 
 def fake_results(folder, grid: dict, measure: dict):

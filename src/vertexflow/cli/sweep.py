@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from ..validation import require_integer
+from .media import image_path
 
 
 def add_parsers(sub) -> dict:
@@ -57,22 +58,23 @@ def cmd_sweep(args) -> int:
     return 0
 
 
-def _save(fig, out) -> None:
-    fig.savefig(out)
+def _draw(plot, args) -> int:
+    """Draw ``plot`` of the results in ``args.folder`` into the image ``args.out``."""
+    from ..sweeps import open_results
+
+    out = image_path(args.out)  # before the work
+    plot(open_results(args.folder)).savefig(out)
     print(f"wrote {out}")
+    return 0
 
 
 def cmd_phase_diagram(args) -> int:
     from ..plot.sweeps import plot_phase_diagram
-    from ..sweeps import open_results
 
-    _save(plot_phase_diagram(open_results(args.folder)), args.out)
-    return 0
+    return _draw(plot_phase_diagram, args)
 
 
 def cmd_curves(args) -> int:
     from ..plot.sweeps import plot_curves
-    from ..sweeps import open_results
 
-    _save(plot_curves(open_results(args.folder)), args.out)
-    return 0
+    return _draw(plot_curves, args)

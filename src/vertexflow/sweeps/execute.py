@@ -24,10 +24,14 @@ from pathlib import Path
 
 from .._progress import progress_bar
 from ..config import RunConfig
-from ..errors import VertexflowError
+from ..errors import ParameterError, VertexflowError
 from .point import run_point
 from .spec import Measure, Sweep
 from .store import DONE, FAILED, PointStore
+
+
+#: How long to wait for a scheduler given by address.
+CONNECT_TIMEOUT = "20s"
 
 
 @dataclass
@@ -56,7 +60,14 @@ def _client(scheduler: str | None, workers: int | None):
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
-        return Client(scheduler, timeout="20s"), None
+        try:
+            return Client(scheduler, timeout=CONNECT_TIMEOUT), None
+        except (OSError, ValueError, TypeError) as exc:  # unreachable, or not an address
+            raise ParameterError(
+                f"cannot reach a Dask scheduler at {scheduler!r} ({type(exc).__name__}: "
+                f"{str(exc).splitlines()[0] if str(exc) else ''}); start one with `dask "
+                "scheduler` and give the address it prints (tcp://HOST:PORT), or leave "
+                "--scheduler out for a local cluster") from None
     cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
                            processes=True, dashboard_address=":0",
                            silence_logs=logging.CRITICAL)  # a failed point is in its record

@@ -42,8 +42,16 @@ def open_results(folder):
     if not path.exists():
         raise ParameterError(f"{str(path)!r} does not exist; run `vertexflow sweep FILE --out "
                              "DIR` first and give its DIR")
-    with xr.open_dataset(path, engine="h5netcdf") as ds:
-        return ds.load()
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            ds = ds.load()
+    except Exception as exc:  # whatever the netCDF reader says of a file that is not one
+        raise ParameterError(f"{str(path)!r} is not a netCDF file ({type(exc).__name__}); "
+                             "give the folder of a sweep or its results.nc") from None
+    if "sweep" not in ds.attrs:
+        raise ParameterError(f"{str(path)!r} is not the results of `vertexflow sweep` (it has "
+                             "no sweep attribute); give the folder of a sweep")
+    return ds
 
 
 def value(ds, name: str):

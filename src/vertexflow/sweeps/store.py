@@ -131,8 +131,11 @@ class PointStore:
 
     def write_dataset(self) -> Path:
         """Write :meth:`dataset` to ``DIR/results.nc`` (netCDF4 through h5netcdf)."""
+        import dask
+
         path = self.folder / RESULTS
         tmp = path.with_name(path.name + ".tmp")
-        self.dataset().to_netcdf(tmp, engine="h5netcdf")
+        with dask.config.set(scheduler="synchronous"):  # in memory: no Dask client involved
+            self.dataset().to_netcdf(tmp, engine="h5netcdf")
         os.replace(tmp, path)
         return path
