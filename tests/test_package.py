@@ -39,7 +39,7 @@ def test_every_error_class_is_a_vertexflow_error():
 #: The rooms from the bottom up: a module may import only from its own room or below.
 ROOMS = ("defaults", "errors", "validation", "_version", "_progress", "_kernels", "mesh",
          "tissues", "physics", "analysis", "dynamics", "rheology", "theory", "io", "plot",
-         "config", "runner", "cli", "__init__", "__main__")
+         "config", "runner", "sweeps", "cli", "__init__", "__main__")
 
 
 def test_imports_only_point_down():

@@ -86,3 +86,21 @@ def test_the_beta_1_curve_is_the_theory_and_0_1987_at_p0_1():
     assert curve[2] == pytest.approx(theory.beta_1(K_P=0.02, P0=3.0), rel=1e-12)
     stiff = xr.Dataset(attrs={"sweep": "[run]\nK_P = 0.04\n"})
     assert beta_1_curve(stiff, 1.0)[0] == pytest.approx(theory.beta_1(K_P=0.04, P0=1.0))
+
+
+def test_the_summary_has_each_quantity_once_with_its_error():
+    from vertexflow.sweeps import summary
+
+    ds = xr.Dataset({"q": (("beta", "seed"), [[0.0, 0.0], [0.3, 0.5]]),
+                     "q_mean": ("beta", [0.0, 0.4]), "q_sem": ("beta", [0.0, 0.1]),
+                     "Z_mean": ("beta", [3.0, 3.0]), "Z_sem": ("beta", [0.0, 0.0]),
+                     "k_T1_mean": ("beta", [0.0, 0.0]), "k_T1_sem": ("beta", [0.0, 0.0]),
+                     "status": (("beta", "seed"), [["done"] * 2] * 2)},
+                    coords={"beta": [0.0, 0.3], "seed": [1, 2]})
+    s = summary(ds)
+    assert sorted(s.data_vars) == ["Z", "Z_err", "k_T1", "k_T1_err", "phase", "q", "q_err"]
+    assert s["q"].values.tolist() == [0.0, 0.4] and s["q_err"].values.tolist() == [0.0, 0.1]
+    assert s["phase"].values.tolist() == [ISO, ANISO]
+    single = summary(ds.isel(seed=0, drop=True)[["q", "Z_mean", "k_T1_mean"]].rename(
+        Z_mean="Z", k_T1_mean="k_T1"))
+    assert "q_err" not in single and single["q"].values.tolist() == [0.0, 0.3]

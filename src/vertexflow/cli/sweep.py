@@ -59,22 +59,26 @@ def cmd_sweep(args) -> int:
 
 
 def _draw(plot, args) -> int:
-    """Draw ``plot`` of the results in ``args.folder`` into the image ``args.out``."""
-    from ..sweeps import open_results
+    """Draw ``plot(summary, results)`` of the sweep in ``args.folder`` into ``args.out``."""
+    from ..sweeps import open_results, summary
 
     out = image_path(args.out)  # before the work
-    plot(open_results(args.folder)).savefig(out)
+    results = open_results(args.folder)
+    plot(summary(results), results).savefig(out)
     print(f"wrote {out}")
     return 0
 
 
 def cmd_phase_diagram(args) -> int:
     from ..plot.sweeps import plot_phase_diagram
+    from ..sweeps import PHASES
+    from ..sweeps.phases import beta_1_curve
 
-    return _draw(plot_phase_diagram, args)
+    return _draw(lambda s, results: plot_phase_diagram(
+        s, PHASES, lambda P0: beta_1_curve(results, P0)), args)
 
 
 def cmd_curves(args) -> int:
     from ..plot.sweeps import plot_curves
 
-    return _draw(plot_curves, args)
+    return _draw(lambda s, results: plot_curves(s), args)

@@ -1,7 +1,8 @@
 """Pictures of sweep results: the phase diagrams of Fig. 2a-f and the curves of Fig. 1c-e.
 
-Both read the Dataset of :func:`vertexflow.sweeps.open_results` (means over seeds where
-seed is a grid key) and return a :class:`matplotlib.figure.Figure` on its own canvas.
+Both draw the summary of a sweep (:func:`vertexflow.sweeps.summary`: each quantity
+``name`` with its error ``name_err`` and the ``phase`` of each point) and return a
+:class:`matplotlib.figure.Figure` on its own canvas.
 """
 
 from __future__ import annotations
@@ -9,7 +10,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ParameterError
-from ..sweeps.phases import PHASES, beta_1_curve, classify, value
 
 #: Heat maps of Fig. 2a-e: (name, label).
 PHASE_PANELS = (("q", "(a) q"), ("Z", "(b) Z"), ("G_xy", r"(c) $G_{xy}$"),
@@ -43,35 +43,37 @@ def _figure(size):
     return fig
 
 
-def plot_phase_diagram(ds):
-    """Fig. 2a-f: q, Z, G_xy, k_T1 and psi6 over (P0, beta), each with the theoretical
-    beta_1(P0), and the phase map of :func:`vertexflow.sweeps.classify`."""
+def plot_phase_diagram(ds, phases: tuple, beta_1):
+    """Fig. 2a-f: q, Z, G_xy, k_T1 and psi6 over (P0, beta), each with the curve
+    ``beta_1(P0)`` (a function of an array of P0), and the map of ``ds.phase``, whose
+    values are among ``phases`` (their order gives the colours)."""
     ds = _only(ds, ("beta", "P0"), "a phase diagram")
     P0, beta = ds["P0"].values, ds["beta"].values
     fine = np.linspace(P0.min(), P0.max(), 200)
-    curve = beta_1_curve(ds, fine)
+    curve = beta_1(fine)
     fig = _figure((12, 7))
     axes = fig.subplots(2, 3, sharex=True, sharey=True).ravel()
     for ax, (name, label) in zip(axes, PHASE_PANELS):
         ax.set_title(label, fontsize=10)
-        try:
-            da = value(ds, name).transpose("beta", "P0")
-        except ParameterError:
+        if name not in ds:
             ax.text(0.5, 0.5, "not measured", ha="center", transform=ax.transAxes)
             continue
-        mesh = ax.pcolormesh(P0, beta, da.values, shading="nearest", cmap="viridis")
+        da = ds[name].transpose("beta", "P0")
+        low, high = np.nanpercentile(da.values, [2, 98])  # the fluid's noisy G_xy aside
+        mesh = ax.pcolormesh(P0, beta, da.values, shading="nearest", cmap="viridis",
+                             vmin=low, vmax=high)
         fig.colorbar(mesh, ax=ax)
-    phase = classify(ds).transpose("beta", "P0").values
+    phase = ds["phase"].transpose("beta", "P0").values
     codes = np.full(phase.shape, np.nan)
-    for k, name in enumerate(PHASES):
+    for k, name in enumerate(phases):
         codes[phase == name] = k
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
 
-    axes[5].pcolormesh(P0, beta, codes, shading="nearest", cmap=ListedColormap(PHASE_COLORS),
-                       vmin=-0.5, vmax=len(PHASES) - 0.5)
+    axes[5].pcolormesh(P0, beta, codes, shading="nearest", cmap=ListedColormap(PHASE_COLORS[:len(phases)]),
+                       vmin=-0.5, vmax=len(phases) - 0.5)
     axes[5].set_title("(f) phases", fontsize=10)
-    axes[5].legend(handles=[Patch(color=c, label=n) for c, n in zip(PHASE_COLORS, PHASES)],
+    axes[5].legend(handles=[Patch(color=c, label=n) for c, n in zip(PHASE_COLORS, phases)],
                    fontsize=7, loc="upper right")
     for ax in axes:
         ax.plot(fine, curve, color="white", lw=1.5)
@@ -91,15 +93,15 @@ def plot_curves(ds):
     standard errors over seeds, one curve per initial tissue when init is a grid key."""
     ds = _only(ds, ("beta", "init"), "curves against beta")
     inits = list(ds["init"].values) if "init" in ds.dims else [None]
-    panels = [(n, l) for n, l in CURVE_PANELS if n in ds or f"{n}_mean" in ds]
+    panels = [(n, l) for n, l in CURVE_PANELS if n in ds]
     fig = _figure((4 * min(3, len(panels)), 3 * -(-len(panels) // 3)))
     axes = np.atleast_1d(fig.subplots(-(-len(panels) // 3), min(3, len(panels)))).ravel()
     for ax, (name, label) in zip(axes, panels):
         for init in inits:
             part = ds if init is None else ds.sel(init=init)
-            y = value(part, name)
-            err = part.get(f"{name}_sem", part.get(f"{name}_err"))
-            ax.errorbar(part["beta"].values, y.values, None if err is None else err.values,
+            err = part.get(f"{name}_err")
+            ax.errorbar(part["beta"].values, part[name].values,
+                        None if err is None else err.values,
                         marker="o", ms=3, capsize=2, label=init or None)
         ax.set_ylabel(label)
         ax.set_xlabel(r"$\beta$")

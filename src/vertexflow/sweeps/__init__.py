@@ -10,11 +10,11 @@ Dask, xarray and h5netcdf are imported when a sweep runs or is read.
 """
 
 from .execute import SweepReport, run_sweep, warm_kernels
-from .phases import PHASES, classify, open_results, transitions
+from .phases import PHASES, classify, open_results, summary, transitions
 from .point import result_names, run_point, steady_names, steady_state
 from .spec import Measure, Sweep, load_sweep
 from .store import PointStore, point_name
 
 __all__ = ["Measure", "PHASES", "PointStore", "Sweep", "SweepReport", "classify", "load_sweep",
            "open_results", "point_name", "result_names", "run_point", "run_sweep",
-           "steady_names", "steady_state", "transitions", "warm_kernels"]
+           "steady_names", "steady_state", "summary", "transitions", "warm_kernels"]

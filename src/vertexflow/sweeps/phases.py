@@ -63,6 +63,27 @@ def value(ds, name: str):
                          f"they hold: {', '.join(map(str, ds.data_vars))}")
 
 
+def summary(ds):
+    """The Dataset the pictures draw: every quantity ``name`` of ``ds`` once (its mean
+    over seeds where seed is a grid key) with ``name_err`` (the standard error over seeds,
+    or G_xy's step-strain error without seeds), and ``phase`` (:func:`classify`)."""
+    import xarray as xr
+
+    out = {}
+    stored = [str(n) for n in ds.data_vars if str(n) not in ("status", "error")]
+    names = dict.fromkeys(n.removesuffix("_mean") for n in stored if not n.endswith("_sem"))
+    for name in names:
+        if f"{name}_mean" in ds:
+            if name != "G_xy_err":
+                out[name], out[f"{name}_err"] = ds[f"{name}_mean"], ds[f"{name}_sem"]
+        elif "seed" not in ds.dims and name != "G_xy_err":
+            out[name] = ds[name]
+            if f"{name}_err" in ds:
+                out[f"{name}_err"] = ds[f"{name}_err"]
+    out["phase"] = classify(ds)
+    return xr.Dataset(out, attrs=ds.attrs)
+
+
 def _shear_error(ds):
     """The uncertainty of G_xy: the larger of the step-strain error and, over seeds, the
     standard error of the mean."""
