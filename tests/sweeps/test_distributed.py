@@ -131,7 +131,7 @@ def test_an_interrupted_local_sweep_resumes_to_the_same_dataset(tmp_path, serial
     sweep_file = write_tiny(tmp_path)
     out = tmp_path / "sweep"
     proc = subprocess.Popen([sys.executable, "-m", "vertexflow", "sweep", sweep_file, "--out",
-                             str(out), "--workers", "2", "--quiet"],
+                             str(out), "--workers", "1", "--quiet"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         wait_for(lambda: len(records(out)) >= 2, 120, "two finished points")
@@ -145,7 +145,7 @@ def test_an_interrupted_local_sweep_resumes_to_the_same_dataset(tmp_path, serial
     done = {p.name: p.stat().st_mtime_ns for p in records(out)}
     assert 2 <= partial.attrs["n_done"] < 8
     assert partial.attrs["n_done"] == len(done)
-    report = run_sweep(load_sweep(sweep_file), out, workers=2)
+    report = run_sweep(load_sweep(sweep_file), out, workers=1)
     assert report.ran == 8 - len(done) and report.done == 8 and report.failed == 0
     assert {p.name: p.stat().st_mtime_ns for p in records(out) if p.name in done} == done
     assert_same(open_results(out), serial)

@@ -91,6 +91,7 @@ def run_sweep(sweep: Sweep, out, scheduler: str | None = None, workers: int | No
     n_done = sweep.n_points - len(todo)
     n_failed = ran = 0
     bar = progress_bar(sweep.n_points, progress, initial=n_done, unit="point", desc="sweep")
+    bar.set_postfix_str(f"failed 0, left {len(todo)}")
 
     def finished(point: dict, status: str, results=None, error: str = "") -> None:
         nonlocal n_done, n_failed, ran
