@@ -23,8 +23,6 @@ import csv
 import tomllib
 from pathlib import Path
 
-import numpy as np
-
 from vertexflow.sweeps import Sweep, open_results, run_sweep
 
 HERE = Path(__file__).parent / "sweeps"

@@ -1,9 +1,6 @@
 """`vertexflow sweep`, `phase-diagram` and `curves`: errors in one line (exit 2), and the
 figures from hand-made results."""
 
-import tomllib
-
-import numpy as np
 import pytest
 
 from vertexflow.sweeps import PointStore, Sweep, result_names

@@ -58,6 +58,7 @@ def test_every_runconfig_key_is_a_grid_key_and_others_are_refused():
     ("[grid]\nbeta = [0.1]\n", "no seed"),
     ("[run]\nseed = 1\n", r"\[grid\] table.*missing"),
     ("[run]\nseed = 1\n[grid]\nbeta = [0.1]\n[measures]\n", r"unknown table 'measures'"),
+    ("run = 3\n[grid]\nbeta = [0.1]\n", r"run = 3 is not a table"),
 ])
 def test_bad_sweeps_are_refused_naming_the_problem(text, message):
     with pytest.raises(ParameterError, match=message):

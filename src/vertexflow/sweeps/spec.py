@@ -148,6 +148,11 @@ class Sweep:
     @classmethod
     def from_dict(cls, data: dict, text: str = "", where: str = "") -> "Sweep":
         unknown = sorted(set(data) - {"run", "grid", "measure"})
+        tables = [name for name in ("run", "grid", "measure")
+                  if not isinstance(data.get(name, {}), dict)]
+        if tables:
+            raise ParameterError(f"{tables[0]} = {data[tables[0]]!r}{where} is not a table; "
+                                 f"write it as [{tables[0]}] with key = value lines below")
         if unknown:
             raise ParameterError(f"unknown table{'s' if len(unknown) > 1 else ''} "
                                  f"{', '.join(map(repr, unknown))}{where}; a sweep file has "
@@ -183,24 +188,19 @@ class Sweep:
 
     def check(self) -> None:
         """Refuse a grid value that is invalid at every point it appears in."""
-        bad = {}
+        valid, error = set(), {}
         for point in self.points():
             try:
                 self.config(point)
-                ok = True
             except VertexflowError as exc:
-                ok = False
-                error = str(exc)
-            for key, value in point.items():
-                entry = bad.setdefault((key, repr(value)), [True, ""])
-                if ok:
-                    entry[0] = False
-                elif entry[0]:
-                    entry[1] = error
-        for (key, value), (always, error) in bad.items():
-            if always:
+                for item in point.items():
+                    error.setdefault((item[0], repr(item[1])), str(exc))
+            else:
+                valid.update((key, repr(value)) for key, value in point.items())
+        for (key, value), message in error.items():
+            if (key, value) not in valid:
                 raise ParameterError(f"grid key {key} = {value} is invalid at every point: "
-                                     f"{error}")
+                                     f"{message}")
 
 
 def load_sweep(path) -> Sweep:
