@@ -62,19 +62,15 @@ def start(command, log: Path, processes: list) -> subprocess.Popen:
 
 @pytest.fixture
 def cluster(tmp_path, request):
-    """(address, [worker processes], log folder) of a scheduler and two workers on 127.0.0.1."""
+    """(address, log folder) of a scheduler and two workers (each below its nanny, as
+    `dask worker` starts them) on 127.0.0.1."""
     processes = []
 
-    def stop():
+    def stop():  # each process was started in its own session: end its whole group
         for proc in processes:
             if proc.poll() is None:
-                proc.terminate()
-        for proc in processes:
-            try:
-                proc.wait(5)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+                os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(10)
 
     request.addfinalizer(stop)
     port = free_port()
@@ -84,15 +80,15 @@ def cluster(tmp_path, request):
     start([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
            "--port", str(port), "--dashboard-address", ":0", "--no-show"],
           logs / "scheduler", processes)
-    workers = [start([sys.executable, "-m", "distributed.cli.dask_worker", address,
-                      "--host", "127.0.0.1", "--nthreads", "1", "--no-nanny",
-                      "--no-dashboard", "--name", f"w{k}"], logs / f"worker{k}", processes)
-               for k in range(2)]
+    for k in range(2):
+        start([sys.executable, "-m", "distributed.cli.dask_worker", address, "--host",
+               "127.0.0.1", "--nthreads", "1", "--no-dashboard", "--name", f"w{k}"],
+              logs / f"worker{k}", processes)
     from distributed import Client
 
     with Client(address, timeout="30s") as client:
         client.wait_for_workers(2, timeout=60)
-    return address, workers, logs
+    return address, logs
 
 
 def numba_cache() -> dict:
@@ -104,22 +100,29 @@ def numba_cache() -> dict:
 
 
 def test_a_killed_worker_changes_nothing(tmp_path, cluster, serial, capsys):
-    address, workers, logs = cluster
+    from distributed import Client
+
+    address, logs = cluster
     cache = numba_cache()  # filled by the serial run in this process
     sweep_file = write_tiny(tmp_path)
     out = tmp_path / "sweep"
     result = {}
     thread = threading.Thread(target=lambda: result.update(
         cli=run_cli(capsys, "sweep", sweep_file, "--out", out, "--scheduler", address, "--quiet")))
-    thread.start()
-    wait_for(lambda: len(records(out)) >= 2, 120, "two finished points")
-    n_before = len(records(out))
-    os.kill(workers[0].pid, signal.SIGKILL)  # mid-sweep: it holds a task, others wait
-    thread.join(180)
-    code, stdout, err = result["cli"]
-    assert code == 0, err
-    assert n_before < 8 and "done: 8 of 8 points, 0 failed" in stdout
-    assert workers[0].wait(5) == -signal.SIGKILL and workers[1].poll() is None
+    with Client(address, timeout="30s") as client:
+        pids = client.run(os.getpid)  # worker address -> its process (below the nanny)
+        victim = next(a for a, w in client.scheduler_info()["workers"].items() if w["name"] == "w0")
+        thread.start()
+        wait_for(lambda: records(out) and client.processing().get(victim), 120,
+                 "a finished point and a task on w0")
+        n_before = len(records(out))
+        os.kill(pids[victim], signal.SIGKILL)  # mid-task
+        thread.join(180)
+        code, stdout, err = result["cli"]
+        assert code == 0, err
+        assert n_before < 8 and "done: 8 of 8 points, 0 failed" in stdout
+        client.wait_for_workers(2, timeout=60)  # the nanny replaced the worker
+        assert pids[victim] not in client.run(os.getpid).values()
     assert_same(open_results(out), serial)
     for k in range(2):  # workers do not print
         assert (logs / f"worker{k}").read_text() == ""
