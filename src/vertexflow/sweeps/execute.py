@@ -8,9 +8,10 @@ scheduler`` and ``dask worker`` on one machine, or dask-jobqueue on SLURM; READM
 What is kept: a point's record is written as soon as its task returns
 (:class:`~vertexflow.sweeps.store.PointStore`); a rerun of the same sweep skips the
 points done and retries the failed ones; a task that raises stores its error message
-and the sweep goes on; the scheduler reruns the task of a
-worker that dies mid-task elsewhere, and the worker's nanny starts a new one.  Every point's seed is part of its parameters, so the numbers
-do not depend on the number of workers, their order or a resume.
+and the sweep goes on; the scheduler reruns the task of a worker that dies mid-task
+elsewhere, and the worker's nanny starts a new one.  Every point's seed is part of its
+parameters, so the numbers do not depend on the number of workers, their order or a
+resume.
 """
 
 from __future__ import annotations
