@@ -31,6 +31,9 @@ def test_missing_inputs_exit_2(tmp_path, capsys):
                            "--workers", "0")
     assert code == 2 and "--workers = 0" in err
     code, _, err = run_cli(capsys, "sweep", tmp_path / "s.toml", "--out", tmp_path / "o",
+                           "--workers", "2", "--scheduler", "tcp://127.0.0.1:8786")
+    assert code == 2 and "drop one of the two" in err
+    code, _, err = run_cli(capsys, "sweep", tmp_path / "s.toml", "--out", tmp_path / "o",
                            "--scheduler", "nonsense://", "--quiet")
     assert code == 2 and "cannot reach a Dask scheduler at 'nonsense://'" in err
     assert len(err.strip().splitlines()) == 1

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+from ..errors import ParameterError
 from ..validation import require_integer
 from .media import image_path
 
@@ -45,6 +46,9 @@ def cmd_sweep(args) -> int:
 
     if args.workers is not None:
         require_integer("workers", args.workers, 1)
+        if args.scheduler is not None:
+            raise ParameterError("--workers sizes the local cluster; a cluster given by "
+                                 "--scheduler has its own workers: drop one of the two")
     sweep = load_sweep(args.file)
     print(f"{sweep.n_points} points ({' x '.join(f'{len(v)} {k}' for k, v in sweep.grid.items())})"
           f" into {args.out}")
