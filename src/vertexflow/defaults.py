@@ -77,3 +77,15 @@ def frame_every_for(record_every: int) -> int:
     """The default frame interval: the smallest multiple of ``record_every`` that is at
     least :data:`FRAME_STEPS` (1000 for the default record interval of 100)."""
     return -(-FRAME_STEPS // record_every) * record_every
+
+# ---------------------------------------------------------------- topological defects (supplement Sec. V)
+DEFECT_SIGMA = 0.75     #: width sigma of the Gaussian coarse-graining kernel, in cell lengths
+DEFECT_CUTOFF = 3.0     #: cut-off radius of the kernel, in units of sigma
+DEFECT_SPACING = 0.5    #: spacing of the grid of the nematic field, in cell lengths
+DEFECT_WINDOW = 10.0    #: side of the square window of the defect-centred maps, in cell lengths
+DEFECT_MAP_POINTS = 41  #: nodes per side of the defect-centred maps
+DEFECT_T1_WINDOW = 200.0  #: tau, the window of the T1 rate near defects (supplement Sec. V)
+#: Most nodes of a nematic-field grid (a 1000-cell tissue at the default spacing has 4000).
+DEFECT_MAX_GRID_NODES = 4 * 10**6
+#: Largest kernel cut-off radius, in grid spacings (each cell adds to ~3 r^2 nodes).
+DEFECT_MAX_KERNEL_RADIUS = 200

@@ -62,9 +62,10 @@ def add_parsers(sub) -> dict:
 MAX_DPI = 1000
 
 
-def image_path(output: str) -> Path:
-    """The image file ``plot -o`` writes: a format matplotlib supports, named by the
-    extension (PNG if there is none), in a folder that exists."""
+def image_path(output: str, option: str = "-o") -> Path:
+    """The image file ``plot -o`` (or another command's ``option``) writes: a format
+    matplotlib supports, named by the extension (PNG if there is none), in a folder that
+    exists."""
     from matplotlib.backend_bases import FigureCanvasBase
 
     path = Path(output)
@@ -72,10 +73,10 @@ def image_path(output: str) -> Path:
         path = path.with_name(path.name + ".png")
     formats = FigureCanvasBase.get_supported_filetypes()
     if path.suffix[1:].lower() not in formats:
-        raise ParameterError(f"-o {output!r}: {path.suffix!r} is not an image format; use one "
+        raise ParameterError(f"{option} {output!r}: {path.suffix!r} is not an image format; use one "
                              f"of {', '.join('.' + f for f in sorted(formats))}")
     if not path.parent.is_dir():
-        raise ParameterError(f"-o {output!r}: the folder {str(path.parent)!r} does not exist; "
+        raise ParameterError(f"{option} {output!r}: the folder {str(path.parent)!r} does not exist; "
                              "create it first")
     return path
 
