@@ -138,7 +138,8 @@ def kernel_sums(points, values, grid: Grid, sigma: float, cutoff: float, tophat:
             "spacing"
         )
     points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
-    values = np.ascontiguousarray(values, dtype=np.float64).reshape(points.shape[0], -1)
+    values = np.ascontiguousarray(values, dtype=np.float64)
+    values = values.reshape(points.shape[0], values.shape[-1] if values.ndim > 1 else 1)
     if sums is None:
         sums = np.zeros((grid.ny, grid.nx, values.shape[1]))
         weights = np.zeros((grid.ny, grid.nx))
