@@ -102,7 +102,8 @@ def plot_defect_detection(tissue, field, defects, title: str | None = None, fig=
     ax_field.set_yticks([])
     ax_field.set_title(r"(b) coarse-grained $Q(r)$; comet tail and trefoil arm along $\psi$",
                        fontsize=9)
-    ax_cells.legend(loc="upper right", fontsize=8, framealpha=0.9)
+    handles = [h for h in ax_cells.collections if h.get_label().startswith(("+1/2", "-1/2"))]
+    ax_cells.legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.9)
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
