@@ -16,7 +16,9 @@ docs/defects.md records:
   frame within ``--match`` length units);
 * sigma_iso - <sigma_iso> on the head side (x < 0) and the tail side (x > 0) within 3
   length units of a +1/2 core, and at the core of a -1/2 defect;
-* chi at the core against chi far from it (|x| > 4), for both charges;
+* chi at the core against chi far from it (|x| > 4), for both charges, and, finer than
+  chi's disc of radius r_c, the density of T1s at distance r from the cores (window tau
+  before each frame, every 10th frame) relative to its value far away;
 * pair annihilations and creations: a +1/2 and a -1/2 closer than ``--match`` that both
   have no defect of their charge within ``--match`` in the next (previous) frame.
 
@@ -27,7 +29,8 @@ Usage::
 
 Writes into ``--out`` (default ``defect_maps_out``): ``run.h5`` (the trajectory),
 ``defects.nc`` (the dataset), ``defect_maps.png`` and ``defect_detection.png`` (the last
-frame).  ``--reuse`` analyses an existing ``run.h5`` again.
+frame), ``numbers.json``.  ``--reuse`` takes the existing ``run.h5`` (and ``defects.nc``,
+if there) instead of simulating (and analysing) again.
 """
 
 from __future__ import annotations
@@ -79,6 +82,41 @@ def core_numbers(ds) -> dict:
                 "sigma_range": [float(np.nanmin(s)), float(np.nanmax(s))],
             })
     return out
+
+
+def t1_profile(ds, traj, every: int = 10, edges=np.arange(0.0, 5.01, 0.25)) -> dict:
+    """T1 density at distance r from the +-1/2 cores, over the window tau before each
+    frame (every ``every``-th frame), relative to its mean over 4 < r < 5."""
+    from vertexflow.analysis.defects import _counted_t1s
+
+    times, xy = _counted_t1s(traj.t1_log)
+    box = traj.frame(-1).box
+    f_of, k_of = ds["defect_frame"].values, ds["defect_charge"].values
+    pos = np.stack([ds["defect_x"].values, ds["defect_y"].values], axis=1)
+    frame_time = dict(zip(ds["frame"].values, ds["frame_time"].values))
+    tau = ds.attrs["tau"]
+    out = {"r_mid": list(0.5 * (edges[1:] + edges[:-1]))}
+    for charge, name in ((0.5, "+1/2"), (-0.5, "-1/2")):
+        hist = np.zeros(len(edges) - 1)
+        for f in ds["frame"].values[::every]:
+            t = frame_time[f]
+            near = box.displacement(pos[(f_of == f) & (k_of == charge)][:, None],
+                                    xy[(times > t - tau) & (times <= t)][None])
+            hist += np.histogram(np.hypot(near[..., 0], near[..., 1]), edges)[0]
+        density = hist / (np.pi * (edges[1:] ** 2 - edges[:-1] ** 2))
+        far = density[(edges[:-1] >= 4.0)].mean()
+        out[name] = [float(v) for v in np.round(density / far, 3)]
+    return out
+
+
+def axis_profile(ds, name: str) -> dict:
+    """``name`` along the defect axis (y = 0) at x = -4 ... 4."""
+    c = len(ds["y"]) // 2
+    xs = ds["x"].values
+    pick = [int(np.argmin(np.abs(xs - x))) for x in np.arange(-4.0, 4.01, 1.0)]
+    return {"x": [round(float(xs[i]), 2) for i in pick],
+            **{("+1/2" if k > 0 else "-1/2"): [float(ds[name].values[j, c, i]) for i in pick]
+               for j, k in enumerate(ds["charge"].values)}}
 
 
 def tracking(ds, box_sides, match: float) -> dict:
@@ -156,8 +194,12 @@ def main() -> None:
                         help="tracking radius of defects between frames (default 1)")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--out", default="defect_maps_out")
-    parser.add_argument("--reuse", action="store_true", help="analyse an existing run.h5")
+    parser.add_argument("--reuse", action="store_true",
+                        help="take run.h5 (and defects.nc) from --out instead of computing them")
+    parser.add_argument("--dpi", type=int, default=50, help="resolution of the figures")
     args = parser.parse_args()
+
+    import xarray as xr
 
     import vertexflow as vf
     from vertexflow.analysis.defects import analyze_defects
@@ -172,24 +214,31 @@ def main() -> None:
     start = time.time()
     with vf.open_trajectory(path) as traj:
         frames = np.flatnonzero(traj.frame_times >= args.warmup).tolist()
-        ds = analyze_defects(traj, frames=frames, progress=True)
+        if args.reuse and (out / "defects.nc").exists():
+            ds = xr.open_dataset(out / "defects.nc", engine="h5netcdf").load()
+        else:
+            ds = analyze_defects(traj, frames=frames, progress=True)
+            ds.to_netcdf(out / "defects.nc", engine="h5netcdf")
+        print(f"analysed {len(frames)} frames in {time.time() - start:.0f} s")
         last = traj.frame(frames[-1])
         field = nematic_field(last, ds.attrs["sigma"], ds.attrs["spacing"], ds.attrs["cutoff"])
         fig = plot_defect_detection(last, field, find_defects(field),
-                                    title=f"N = {args.cells}, beta = {args.beta:g}, P0 = 1, "
-                                          f"t = {traj.frame_times[frames[-1]]:g}")
-        fig.savefig(out / "defect_detection.png", dpi=60)
-        sides = (last.box.Lx, last.box.Ly)
-        n_cells = last.n_cells
-    print(f"analysed {len(frames)} frames in {time.time() - start:.0f} s")
-    ds.to_netcdf(out / "defects.nc", engine="h5netcdf")
-    plot_defect_maps(ds).savefig(out / "defect_maps.png", dpi=60)
-    numbers = {"cells": args.cells, "beta": args.beta, "frames": len(frames),
-               "defects": int(ds.sizes["defect"]),
-               "defects_per_cell_per_frame": ds.sizes["defect"] / (len(frames) * n_cells),
+                                    title=f"N = {last.n_cells}, beta = {traj.model.beta:g}, "
+                                          f"P0 = {traj.model.P0:g}, t = "
+                                          f"{traj.frame_times[frames[-1]]:g}")
+        fig.savefig(out / "defect_detection.png", dpi=args.dpi)
+        profile = t1_profile(ds, traj)
+    plot_defect_maps(ds).savefig(out / "defect_maps.png", dpi=args.dpi)
+    numbers = {"cells": last.n_cells, "beta": float(ds.attrs.get("beta", args.beta)),
+               "frames": len(frames), "defects": int(ds.sizes["defect"]),
+               "defects_per_cell_per_frame": ds.sizes["defect"] / (len(frames) * last.n_cells),
                "attrs": {k: (v.tolist() if hasattr(v, "tolist") else v)
                          for k, v in ds.attrs.items() if k != "orientation_convention"},
-               "maps": core_numbers(ds), "tracking": tracking(ds, sides, args.match)}
+               "maps": core_numbers(ds),
+               "sigma_iso_along_axis": axis_profile(ds, "sigma_iso"),
+               "vx_along_axis": axis_profile(ds, "vx"),
+               "t1_density_vs_r": profile,
+               "tracking": tracking(ds, (last.box.Lx, last.box.Ly), args.match)}
     (out / "numbers.json").write_text(json.dumps(numbers, indent=2))
     print(json.dumps(numbers, indent=2))
 

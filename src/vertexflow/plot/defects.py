@@ -85,7 +85,7 @@ def plot_defect_detection(tissue, field, defects, title: str | None = None, fig=
     if fig is None:
         from matplotlib.figure import Figure
 
-        fig = Figure(figsize=(12, 5.6))
+        fig = Figure(figsize=(11, 5.2))
     ax_cells, ax_field = fig.subplots(1, 2)
     geom = compute_geometry(tissue, shape_tensor)
     size = cell_length(geom)
@@ -106,6 +106,7 @@ def plot_defect_detection(tissue, field, defects, title: str | None = None, fig=
     ax_cells.legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.9)
     if title:
         fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
     return fig
 
 
