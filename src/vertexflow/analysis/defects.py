@@ -54,7 +54,7 @@ ORIENTATION_CONVENTION = (
 
 
 def _check_trajectory(trajectory) -> None:
-    needed = ("n_frames", "frame", "frame_times", "frame_steps", "t1_log", "model_at")
+    needed = ("n_frames", "frame", "frame_times", "frame_steps", "t1_log", "model", "model_at")
     # looked up on the class, so that no property (a read of the file) is evaluated
     if not all(hasattr(type(trajectory), name) or name in getattr(trajectory, "__dict__", {})
                for name in needed):

@@ -103,10 +103,7 @@ class Grid:
         if points.shape[0] == 0:
             raise ParameterError("no finite points to cover with a grid")
         lo, hi = points.min(axis=0), points.max(axis=0)
-        span = (hi - lo) / spacing
-        if not np.all(span < DEFECT_MAX_GRID_NODES):
-            _check_size(*(span + 1), spacing)
-        nx, ny = (int(np.ceil(s)) + 1 for s in span)
+        nx, ny = (int(np.ceil(s)) + 1 for s in (hi - lo) / spacing)
         _check_size(nx, ny, spacing)
         centre = 0.5 * (lo + hi)
         origin = (float(centre[0] - 0.5 * (nx - 1) * spacing),
@@ -252,12 +249,6 @@ class Defects:
     @property
     def total_charge(self) -> float:
         return float(np.sum(self.charge))
-
-    def records(self) -> list:
-        """One dict per defect (``charge``, ``x``, ``y``, ``orientation``), for JSON."""
-        return [{"charge": float(k), "x": float(p[0]), "y": float(p[1]),
-                 "orientation": float(o)}
-                for k, p, o in zip(self.charge, self.position, self.orientation)]
 
 
 def find_defects(field: NematicField) -> Defects:
