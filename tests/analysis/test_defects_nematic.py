@@ -276,3 +276,43 @@ def test_grid_of_a_sheared_box_tiles_it():
 def test_bad_parameters_are_refused_with_the_fix(kwargs, message):
     with pytest.raises(ParameterError, match=message):
         nematic_field(vf.voronoi(30, seed=1), **kwargs)
+
+
+def reference_defects(q, periodic, dx, dy, shear):
+    """Winding number and orientation of every plaquette, vectorised plain NumPy:
+    (2k, psi) arrays over the plaquettes' lower-left nodes (ny', nx')."""
+    theta = 0.5 * np.arctan2(q[..., 1], q[..., 0])
+    a, b = theta, np.roll(theta, -1, axis=1)
+    c, d = np.roll(b, -1, axis=0), np.roll(theta, -1, axis=0)
+    step = lambda u, v: (v - u + np.pi / 2) % np.pi - np.pi / 2  # noqa: E731  in [-pi/2, pi/2)
+    total = step(a, b) + step(b, c) + step(c, d) + step(d, a)
+    twice = np.rint(total / np.pi).astype(int)
+    qa, qb = q, np.roll(q, -1, axis=1)
+    qc, qd = np.roll(qb, -1, axis=0), np.roll(q, -1, axis=0)
+    d_x = 0.5 * (qb - qa + qc - qd) / dx
+    d_y = 0.5 * (qd - qa + qc - qb) / dy - shear * d_x
+    sign = np.sign(twice)
+    k = 0.5 * sign
+    with np.errstate(invalid="ignore", divide="ignore"):
+        psi = k / (1 - k) * np.arctan2(sign * d_x[..., 1] - d_y[..., 0],
+                                       d_x[..., 0] + sign * d_y[..., 1])
+    if not periodic:
+        twice, psi = twice[:-1, :-1], psi[:-1, :-1]
+    return twice, psi
+
+
+@pytest.mark.parametrize("periodic, strain", [(True, 0.0), (True, 0.45), (False, 0.0)])
+def test_defect_kernel_matches_the_numpy_reference(periodic, strain):
+    rng = np.random.default_rng(11)
+    if periodic:
+        grid = Grid.for_box(Box.periodic_box(9.0, 7.0, strain), 0.5)
+    else:
+        grid = Grid((1.0, 2.0), 0.3, 0.3, 0.0, 25, 19, Box.free())
+    q = rng.normal(size=(grid.ny, grid.nx, 2))
+    got = find_defects(NematicField(grid, q))
+    twice, psi = reference_defects(q, periodic, grid.dx, grid.dy, grid.shear)
+    j, i = np.nonzero(twice)
+    assert got.plaquette.tolist() == (j * grid.nx + i).tolist()
+    np.testing.assert_array_equal(2 * got.charge, twice[j, i])
+    half = np.abs(twice[j, i]) == 1
+    np.testing.assert_allclose(got.orientation[half], psi[j, i][half], rtol=1e-12, atol=1e-12)
