@@ -121,8 +121,10 @@ def _panel(ax, ds, index, values, cmap, label, symmetric=False, arrows=False):
     X, Y = np.meshgrid(x[::stride], y[::stride])
     pts = np.stack([X, Y], axis=-1)
     if arrows:
-        ax.quiver(X, Y, ds["vx"].values[index, ::stride, ::stride],
-                  ds["vy"].values[index, ::stride, ::stride], color="k", zorder=3)
+        u = ds["vx"].values[index, ::stride, ::stride]
+        v = ds["vy"].values[index, ::stride, ::stride]
+        if np.isfinite(u).any():  # no defects: nothing to draw
+            ax.quiver(X, Y, u, v, color="k", zorder=3)
     else:
         q = np.stack([ds["Qxx"].values[index], ds["Qxy"].values[index]], axis=-1)
         draw_directors(ax, pts, q[::stride, ::stride], 0.8 * stride * (x[1] - x[0]))
