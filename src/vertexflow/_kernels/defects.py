@@ -68,21 +68,23 @@ def grid_sums_kernel(points, values, origin, lattice, nx, ny, periodic, sigma, c
                 i_lo = max(i_lo, 0)
                 i_hi = min(i_hi, nx - 1)
             jj = uint64(j % ny)
+            ii = i_lo % nx  # the wrapped column, stepped along (no division per node)
             for i in range(i_lo, i_hi + 1):
                 rx = i * dx + row_x - px
                 r2 = rx * rx + ry * ry
-                if r2 >= cut2:
-                    continue
-                if tophat:
-                    w = 1.0
-                elif separable:
-                    w = x_factor[uint64(i - i_first)] * y_factor
-                else:
-                    w = np.exp(-r2 * inv2s2)
-                ii = uint64(i % nx)
-                weights[jj, ii] += w
-                for m in range(n_values):
-                    sums[jj, ii, m] += w * values[p, m]
+                if r2 < cut2:
+                    if tophat:
+                        w = 1.0
+                    elif separable:
+                        w = x_factor[uint64(i - i_first)] * y_factor
+                    else:
+                        w = np.exp(-r2 * inv2s2)
+                    weights[jj, uint64(ii)] += w
+                    for m in range(n_values):
+                        sums[jj, uint64(ii), m] += w * values[p, m]
+                ii += 1
+                if ii == nx:
+                    ii = 0
 
 
 @njit(cache=True, inline="always")
