@@ -233,3 +233,16 @@ def test_analyze_defects_on_a_simulated_run(t1_run, tmp_path):
     with pytest.raises(ParameterError, match="out of range"):
         with vf.open_trajectory(path) as traj:
             analyze_defects(traj, frames=[n])
+
+
+def test_cells_of_another_count_have_no_velocity_and_maps_need_no_stress():
+    """A neighbouring frame with another number of cells (a segmented movie without track
+    ids): velocities unknown; ``stress=False`` (no model) leaves out the stress map."""
+    a, b = vf.voronoi(40, seed=1), vf.voronoi(42, seed=2)
+    traj = HandTrajectory([a, b], [0.0, 1.0])
+    assert np.isnan(cell_velocities(traj, 0)).all()
+    ds = analyze_defects(traj, stress=False)
+    assert "sigma_iso" not in ds and "chi" in ds
+    assert np.isnan(ds["vx"].values).all() and ds["n_defects_flow"].values.tolist() == [0, 0]
+    assert ds["n_defects"].values.sum() == ds.sizes["defect"] - np.count_nonzero(
+        np.abs(ds["defect_charge"].values) != 0.5)
