@@ -112,3 +112,14 @@ RHOMBILE_Z = 3.05        #: rhombile solid: a solid whose mean coordination Z ex
 #: anisotropic solid: a solid (not rhombile) whose mean q exceeds the sweep's q at its
 #: smallest beta (same other parameters; a Voronoi start has q = 0.19 at beta = 0) by this
 ANISOTROPIC_DQ = 0.05
+# ---------------------------------------------------------------- topological defects (supplement Sec. V)
+DEFECT_SIGMA = 0.75     #: width sigma of the Gaussian coarse-graining kernel, in cell lengths
+DEFECT_CUTOFF = 3.0     #: cut-off radius of the kernel, in units of sigma
+DEFECT_SPACING = 0.5    #: spacing of the grid of the nematic field, in cell lengths
+DEFECT_WINDOW = 10.0    #: side of the square window of the defect-centred maps, in cell lengths
+DEFECT_MAP_POINTS = 41  #: nodes per side of the defect-centred maps
+DEFECT_T1_WINDOW = 200.0  #: tau, the window of the T1 rate near defects (supplement Sec. V)
+#: Most nodes of a nematic-field grid (a 1000-cell tissue at the default spacing has 4000).
+DEFECT_MAX_GRID_NODES = 4 * 10**6
+#: Largest kernel cut-off radius, in grid spacings (each cell adds to ~3 r^2 nodes).
+DEFECT_MAX_KERNEL_RADIUS = 200
