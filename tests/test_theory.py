@@ -177,3 +177,9 @@ def test_no_stress_free_hexagon_is_a_clear_error():
     line a one-line error (found by the CLI fuzzer)."""
     with pytest.raises(vf.ParameterError, match="lower --kp or raise --p0"):
         th.stress_free_hexagon(K_P=0.3, P0=0.0)
+
+
+def test_edge_collapse_refuses_parameters_that_overflow():
+    """Found by the CLI fuzzer: `vertexflow theory --a0 1e300` ended in scipy's ValueError."""
+    with pytest.raises(vf.ParameterError, match="overflows in floating point"):
+        theory.edge_collapse_beta(A0=1e300)

@@ -334,7 +334,13 @@ def edge_collapse_beta(K_P: float = defaults.K_P, P0: float = defaults.P0,
             f"P0 = {P0!r}: the regular cell is not a stable solid here (beta_1 = {lo:.4g}), so it "
             f"has no edge collapse; the single-cell theory needs 0 <= P0 < P0* = {p0_star(A0):.4f}")
     short = lambda b: min(_elongated_branch(b, K_P, P0, K_A, A0)[2])  # noqa: E731
-    if short(hi * (1 - 1e-9)) > 0:
+    with np.errstate(invalid="ignore", over="ignore"):  # an overflow is reported below
+        end, start = short(hi * (1 - 1e-9)), short(lo)
+    if not (np.isfinite(end) and np.isfinite(start)):
+        raise ParameterError(f"K_P = {K_P!r}, P0 = {P0!r}, K_A = {K_A!r}, A0 = {A0!r}: the "
+                             "free cell's equilibrium overflows in floating point; use "
+                             "parameters of order 1 (lengths in sqrt(A0), stresses in K_A A0)")
+    if end > 0:
         raise ParameterError(f"K_P = {K_P!r}, P0 = {P0!r}: the short edges never vanish "
                              "before the cell's area does")
     return float(brentq(short, lo, hi * (1 - 1e-9), xtol=1e-12))
