@@ -182,4 +182,4 @@ def test_no_stress_free_hexagon_is_a_clear_error():
 def test_edge_collapse_refuses_parameters_that_overflow():
     """Found by the CLI fuzzer: `vertexflow theory --a0 1e300` ended in scipy's ValueError."""
     with pytest.raises(vf.ParameterError, match="overflows in floating point"):
-        theory.edge_collapse_beta(A0=1e300)
+        th.edge_collapse_beta(A0=1e300)
