@@ -33,7 +33,7 @@ def test_schema_groups_datasets_and_attributes(t1_run):
         assert {"frames", "observables", "t1"} <= set(f)
         attrs = f.attrs
         assert attrs["format"] == FORMAT == "vertexflow-trajectory"
-        assert int(attrs["schema_version"]) == SCHEMA_VERSION == 1
+        assert int(attrs["schema_version"]) == SCHEMA_VERSION == 2
         assert attrs["vertexflow_version"] == vf.__version__
         assert int(attrs["seed"]) == config.seed
         params = json.loads(attrs["params"])
@@ -48,7 +48,7 @@ def test_schema_groups_datasets_and_attributes(t1_run):
         tissue = vf.voronoi(config.cells, noise=config.noise, seed=config.seed)
         V, H = tissue.n_verts, tissue.n_half_edges
         fr = f["frames"]
-        assert set(fr) == {"step", "time", "box", "positions", "halfedges"}
+        assert set(fr) == {"step", "time", "box", "positions", "halfedges", "counts", "cell_ids"}
         F = fr["step"].shape[0]
         assert F == config.steps // config.frame_every + 1
         assert fr["step"].dtype == np.int64 and fr["time"].dtype == np.float64

@@ -1,7 +1,8 @@
 """Trajectory files (HDF5 through h5py): schema, incremental writer, reader.
 
-Schema ``vertexflow-trajectory`` version 1 (all datasets chunked and resizable along
-their first axis; lengths in sqrt(A0), time in gamma/(K_A A0), stress in K_A A0)::
+Schema ``vertexflow-trajectory`` version 2 (all datasets chunked and resizable along
+their first axis; lengths in sqrt(A0), time in gamma/(K_A A0), stress in K_A A0; a
+tissue segmented from images has its lengths in the image's units)::
 
     /                      attrs: format, schema_version, vertexflow_version, created,
                                   seed, params (JSON: every run parameter),
@@ -10,14 +11,24 @@ their first axis; lengths in sqrt(A0), time in gamma/(K_A A0), stress in K_A A0)
     /frames/step           (F,)        int64   step of each stored frame
     /frames/time           (F,)        float64
     /frames/box            (F, 3)      float64 Lx, Ly, Lees-Edwards strain
-    /frames/positions      (F, V, 2)   float64 vertex positions
+    /frames/counts         (F, 3)      int64   n_verts, n_half_edges, n_cells of each frame
+    /frames/positions      (F, V, 2)   float64 vertex positions (rows past n_verts: NaN)
     /frames/halfedges      (F, H, 5)   int32   src, tgt, cell (-1: none), next, twin
+                                               (rows past n_half_edges: -1)
+    /frames/cell_ids       (F, C)      int32   track id of every cell (a simulation's cells
+                                               keep their index: 0..n_cells-1; past n_cells: -1)
     /observables/<name>    (R, ...)    one series per entry of the observables table
                                        (vertexflow.analysis.OBSERVABLES: its dtype and
                                        shape; e.g. /observables/stress is (R, 2, 2))
     /t1/step, /t1/time     (T,)        every flip: step and time
     /t1/cells              (T, 4)      int32 C1, C2 (lose the edge), C3, C4 (gain it)
     /t1/xy                 (T, 2)      edge midpoint after the flip
+
+V, H and C grow (the datasets are resizable along their second axis too) to the largest
+frame: a simulation's frames all have the same size and are not padded, while the frames
+of a segmented movie (:mod:`vertexflow.tissues.tracking`) differ in size.  Version 1
+(without ``counts`` and ``cell_ids``, fixed V and H) is still read, with cell ids
+0..n_cells-1, and a resumed version-1 run is upgraded in place to version 2.
 
 Observables (and the T1 flips since the previous record) are recorded every
 ``record_every`` steps, frames every ``frame_every`` steps, and the last record of a run
@@ -54,7 +65,9 @@ from ..validation import require_integer
 from .files import (FORMAT, StagedFile, WriteLock, check_output, check_writable, open_hdf5,
                     reason, reopen_in_place)
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+#: Schema versions this vertexflow reads (version 1: fixed-size frames, no cell ids).
+READABLE_VERSIONS = (1, 2)
 
 #: Records are buffered in memory and written (and the file flushed) at least this often,
 #: in seconds, and when a run ends: a killed run loses at most this much, which its
@@ -64,9 +77,31 @@ FLUSH_SECONDS = 2.0
 MAX_BUFFERED_RECORDS = 1000
 
 
+#: The frame datasets whose rows are padded to the largest frame, and their fill values.
+PADDED = {"positions": np.nan, "halfedges": -1, "cell_ids": -1}
+
+
+def _frame_counts(frames, index) -> np.ndarray:
+    """``(n_verts, n_half_edges, n_cells)`` of a stored frame (version 1: from the shapes)."""
+    if "counts" in frames:
+        return np.asarray(frames["counts"][index], dtype=np.int64)
+    he = frames["halfedges"][index]
+    return np.array([frames["positions"].shape[1], he.shape[0], int(he[:, 2].max()) + 1])
+
+
+def _stored_frame(frames, index: int) -> tuple:
+    """The fields of :data:`FRAME_FIELDS` of a stored frame, unpadded."""
+    nv, nh, nc = _frame_counts(frames, index)
+    ids = (frames["cell_ids"][index][:nc] if "cell_ids" in frames
+           else np.arange(nc, dtype=np.int32))
+    return (frames["step"][index], frames["time"][index], frames["box"][index],
+            frames["positions"][index][:nv], frames["halfedges"][index][:nh],
+            np.array([nv, nh, nc]), ids)
+
+
 def _stored_tissue(frames, index: int, periodic: bool) -> Tissue:
-    return Tissue.from_halfedge_table(frames["positions"][index], frames["halfedges"][index],
-                                      Box.from_row(frames["box"][index], periodic))
+    _, _, box, positions, halfedges, _, _ = _stored_frame(frames, index)
+    return Tissue.from_halfedge_table(positions, halfedges, Box.from_row(box, periodic))
 
 
 def _checked(f: h5py.File, path) -> h5py.File:
@@ -75,10 +110,11 @@ def _checked(f: h5py.File, path) -> h5py.File:
     if f.attrs.get("format") != FORMAT:
         problem = (f"{str(path)!r} is an HDF5 file but not a vertexflow trajectory "
                    f"(no format = {FORMAT!r} attribute)")
-    elif int(f.attrs.get("schema_version", -1)) != SCHEMA_VERSION:
+    elif int(f.attrs.get("schema_version", -1)) not in READABLE_VERSIONS:
         problem = (f"{str(path)!r} has schema version {int(f.attrs.get('schema_version', -1))}; "
-                   f"this vertexflow reads version {SCHEMA_VERSION}: use the vertexflow "
-                   "version that wrote it")
+                   f"this vertexflow reads versions "
+                   f"{', '.join(map(str, READABLE_VERSIONS))}: use the vertexflow version "
+                   "that wrote it")
     else:
         missing = [g for g in ("frames", "observables", "t1") if g not in f]
         if missing:
@@ -115,13 +151,30 @@ def verify(f: h5py.File, path) -> None:
             raise damaged(path, "/" + name, exc) from None
 
 
-def _series(group, name, shape, dtype, rows: int | None = None, compress: bool = False):
-    """A resizable series of rows of ``shape``, chunked, with fletcher32 checksums."""
+def _series(group, name, shape, dtype, rows: int | None = None, compress: bool = False,
+            fill=None):
+    """A resizable series of rows of ``shape``, chunked, with fletcher32 checksums;
+    with a ``fill`` value, rows are padded with it and may grow along their first axis."""
     if rows is None:
         rows = max(1, CHUNK_VALUES // max(1, int(np.prod(shape, dtype=int))))
     extra = {"compression": "lzf", "shuffle": True} if compress else {}
-    return group.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape), dtype=dtype,
-                                chunks=(rows, *shape), fletcher32=True, **extra)
+    maxshape = (None, *shape)
+    if fill is not None:
+        extra["fillvalue"] = fill
+        maxshape = (None, None, *shape[1:])
+    return group.create_dataset(name, shape=(0, *shape), maxshape=maxshape, dtype=dtype,
+                                chunks=(rows, *(max(1, n) for n in shape)), fletcher32=True,
+                                **extra)
+
+
+def _padded(rows: list, width: int, fill) -> np.ndarray:
+    """Rows of different lengths as one array of ``width`` (at least) padded with ``fill``."""
+    width = max([width] + [len(r) for r in rows])
+    first = np.asarray(rows[0])
+    out = np.full((len(rows), width, *first.shape[1:]), fill, dtype=first.dtype)
+    for k, r in enumerate(rows):
+        out[k, :len(r)] = r
+    return out
 
 
 def _append(dataset, rows) -> None:
@@ -130,7 +183,12 @@ def _append(dataset, rows) -> None:
         return
     n = dataset.shape[0]
     dataset.resize(n + rows.shape[0], axis=0)
-    dataset[n:] = rows
+    if rows.ndim > 1 and rows.shape[1] > dataset.shape[1]:  # a larger frame: pad the others
+        dataset.resize(rows.shape[1], axis=1)
+    if rows.ndim > 1:
+        dataset[n:, :rows.shape[1]] = rows
+    else:
+        dataset[n:] = rows
 
 
 #: Values per chunk of a series (a small file allocates one chunk of each series).
@@ -139,15 +197,19 @@ CHUNK_VALUES = 512
 SPACE_MARGIN = 256 * 1024
 
 
-def _new_bytes(dataset, n_rows: int) -> int:
-    """The bytes that appending ``n_rows`` rows to ``dataset`` allocates at most (its new
-    chunks, uncompressed)."""
+def _new_bytes(dataset, rows: np.ndarray) -> int:
+    """The bytes that appending ``rows`` to ``dataset`` allocates at most (its new
+    chunks, uncompressed; padded rows wider than a chunk take several)."""
+    n_rows = len(rows)
     if n_rows == 0:
         return 0
-    rows = dataset.chunks[0]
+    per = dataset.chunks[0]
     n = dataset.shape[0]
-    chunks = -(-(n + n_rows) // rows) - -(-n // rows)
-    return chunks * rows * int(np.prod(dataset.chunks[1:], dtype=np.int64)) * dataset.dtype.itemsize
+    chunks = -(-(n + n_rows) // per) - -(-n // per)
+    if dataset.ndim > 1 and dataset.chunks[1]:
+        width = max(dataset.shape[1], np.shape(rows)[1])
+        chunks *= -(-width // dataset.chunks[1])
+    return chunks * per * int(np.prod(dataset.chunks[1:], dtype=np.int64)) * dataset.dtype.itemsize
 
 
 def _free_bytes(path) -> int:
@@ -180,7 +242,7 @@ class Resumed:
     protocol: dict
 
 
-FRAME_FIELDS = ("step", "time", "box", "positions", "halfedges")
+FRAME_FIELDS = ("step", "time", "box", "positions", "halfedges", "counts", "cell_ids")
 
 
 class TrajectoryWriter(Writer):
@@ -273,13 +335,8 @@ class TrajectoryWriter(Writer):
                 "preparation": json.dumps(preparation or {}),
                 "periodic": bool(tissue.box.periodic), "protocol": json.dumps(protocol),
             })
-            V, H = tissue.n_verts, tissue.n_half_edges
             frames = f.create_group("frames")
-            _series(frames, "step", (), "i8", rows=256)
-            _series(frames, "time", (), "f8", rows=256)
-            _series(frames, "box", (3,), "f8", rows=256)
-            _series(frames, "positions", (V, 2), "f8", rows=1)
-            _series(frames, "halfedges", (H, 5), "i4", rows=1, compress=True)
+            _frame_series(frames, tissue)
             obs = f.create_group("observables")
             for entry in OBSERVABLES.values():
                 _series(obs, entry.name, entry.shape, entry.dtype)
@@ -297,6 +354,19 @@ class TrajectoryWriter(Writer):
             raise TrajectoryError(f"cannot write {str(path)!r} ({reason(exc)}); nothing was "
                                   "kept") from None
         return cls(f, frame_every, path, lock, staged, protocol.get("kind"))
+
+    @staticmethod
+    def _upgrade(f: h5py.File) -> None:
+        """Make a version-1 file (fixed-size frames) a version-2 one in place: the frame
+        counts and the cell ids (0..n_cells-1) of its frames are added."""
+        frames = f["frames"]
+        n = frames["step"].shape[0]
+        counts = np.array([_frame_counts(frames, i) for i in range(n)]).reshape(n, 3)
+        n_cells = int(counts[:, 2].max()) if n else 0
+        _append(_series(frames, "counts", (3,), "i8", rows=256), counts)
+        ids = _series(frames, "cell_ids", (n_cells,), "i4", rows=1, compress=True, fill=-1)
+        _append(ids, np.tile(np.arange(n_cells, dtype=np.int32), (n, 1)))
+        f.attrs["schema_version"] = SCHEMA_VERSION
 
     @classmethod
     def resume(cls, path, steps: int | None = None, check=None) -> Resumed:
@@ -320,6 +390,8 @@ class TrajectoryWriter(Writer):
             verify(f, path)
             if check is not None:
                 check(json.loads(f.attrs["params"]), json.loads(f.attrs.get("protocol", "{}")))
+            if int(f.attrs["schema_version"]) < SCHEMA_VERSION:
+                cls._upgrade(f)
             frames = f["frames"]
             if frames["step"].shape[0] == 0:
                 raise TrajectoryError(
@@ -343,7 +415,7 @@ class TrajectoryWriter(Writer):
             tissue = _stored_tissue(frames, -1, bool(f.attrs["periodic"]))
             end_frame = None
             if step % frame_every:  # an end frame: stored again if the run adds no record
-                end_frame = tuple(frames[name][-1] for name in FRAME_FIELDS)
+                end_frame = _stored_frame(frames, -1)
                 n = frames["step"].shape[0]
                 _keep_rows(path, frames, np.arange(n) < n - 1)
             on_grid = step % record_every == 0
@@ -387,12 +459,20 @@ class TrajectoryWriter(Writer):
         if len(flips):
             self._t1_buffer.append(flips)
 
-    def record(self, observables, flips: T1Records, tissue: Tissue) -> None:
+    def record(self, observables, flips: T1Records, tissue: Tissue, cell_ids=None) -> None:
         """Store the flips since the last record, the observables and, every
-        ``frame_every`` steps, a frame of ``tissue``."""
+        ``frame_every`` steps, a frame of ``tissue`` with the track id of every cell
+        (``cell_ids``, default 0..n_cells-1: a simulation's cells keep their index)."""
         step = int(observables["step"])
+        if cell_ids is None:
+            cell_ids = np.arange(tissue.n_cells, dtype=np.int32)
+        cell_ids = np.asarray(cell_ids)
+        if cell_ids.shape != (tissue.n_cells,) or cell_ids.dtype.kind not in "iu":
+            raise ParameterError(f"cell_ids.shape = {cell_ids.shape} of dtype {cell_ids.dtype}; "
+                                 f"expected ({tissue.n_cells},) integers, one id per cell")
+        counts = np.array([tissue.n_verts, tissue.n_half_edges, tissue.n_cells])
         state = (step, observables["time"], tissue.box.row, tissue.positions.copy(),
-                 tissue.halfedge_table())
+                 tissue.halfedge_table(), counts, cell_ids.astype(np.int32))
         if step % self.frame_every == 0:
             self._frame_buffer.append(state)
             self._end_frame = None
@@ -438,12 +518,14 @@ class TrajectoryWriter(Writer):
             rows += [(ds, np.asarray([obs[name] for obs, _ in records]))
                      for name, ds in self._obs.items()]
         if frames:
-            rows += [(self._frames[name], np.asarray([fr[j] for fr in frames]))
-                     for j, name in enumerate(FRAME_FIELDS)]
+            for j, name in enumerate(FRAME_FIELDS):
+                ds, values = self._frames[name], [fr[j] for fr in frames]
+                rows.append((ds, _padded(values, ds.shape[1], PADDED[name]) if name in PADDED
+                             else np.asarray(values)))
         return rows
 
     def _fits(self, k: int) -> bool:
-        need = sum(_new_bytes(ds, len(r)) for ds, r in self._rows(k)) + SPACE_MARGIN
+        need = sum(_new_bytes(ds, r) for ds, r in self._rows(k)) + SPACE_MARGIN
         try:
             return _free_bytes(self._f.filename) >= need
         except OSError:
@@ -503,6 +585,18 @@ class TrajectoryWriter(Writer):
         self.close()
         if exc_type is KeyboardInterrupt:
             raise Interrupted(self.written, self._stored_step, self.kind) from None
+
+
+def _frame_series(frames, tissue: Tissue) -> None:
+    """The frame datasets, sized for ``tissue`` (larger frames widen them)."""
+    V, H, C = tissue.n_verts, tissue.n_half_edges, tissue.n_cells
+    _series(frames, "step", (), "i8", rows=256)
+    _series(frames, "time", (), "f8", rows=256)
+    _series(frames, "box", (3,), "f8", rows=256)
+    _series(frames, "counts", (3,), "i8", rows=256)
+    _series(frames, "positions", (V, 2), "f8", rows=1, fill=PADDED["positions"])
+    _series(frames, "halfedges", (H, 5), "i4", rows=1, compress=True, fill=PADDED["halfedges"])
+    _series(frames, "cell_ids", (C,), "i4", rows=1, compress=True, fill=PADDED["cell_ids"])
 
 
 def _close_quietly(f: h5py.File) -> None:
@@ -568,15 +662,36 @@ class Trajectory:
 
     def frame(self, index: int = -1) -> Tissue:
         """The stored frame ``index`` (negative counts from the end) as a :class:`Tissue`."""
+        self._check_index(index)
+        nv, nh, _ = self._counts(index)
+        box = Box.from_row(self._read("frames/box", index), self.periodic)
+        return Tissue.from_halfedge_table(self._read("frames/positions", index)[:nv],
+                                          self._read("frames/halfedges", index)[:nh], box)
+
+    def _check_index(self, index: int) -> None:
         n = self.n_frames
         if n == 0:
             raise TrajectoryError(f"{self.path!r} holds no frames yet")
         if not -n <= index < n:
             raise FrameIndexError(f"frame {index} out of range: the file has {n} frames; use "
                                   f"0..{n - 1} (or -1 for the last)")
-        box = Box.from_row(self._read("frames/box", index), self.periodic)
-        return Tissue.from_halfedge_table(self._read("frames/positions", index),
-                                          self._read("frames/halfedges", index), box)
+
+    def _counts(self, index: int) -> np.ndarray:
+        try:
+            return _frame_counts(self._f["frames"], index)
+        except (OSError, RuntimeError, KeyError) as exc:
+            raise damaged(self.path, "/frames/counts", exc) from None
+
+    def cell_ids(self, index: int = -1) -> np.ndarray:
+        """The track id of every cell of frame ``index`` (n_cells,) int64: the same id is
+        the same cell in every frame.  A simulation's cells keep their index
+        (``arange(n_cells)``); a segmented movie's ids come from its tracking
+        (:func:`vertexflow.tissues.tracking.track`)."""
+        self._check_index(index)
+        n_cells = int(self._counts(index)[2])
+        if "cell_ids" not in self._f["frames"]:  # schema version 1
+            return np.arange(n_cells, dtype=np.int64)
+        return self._read("frames/cell_ids", index)[:n_cells].astype(np.int64)
 
     def beta_at(self, step: int) -> float:
         """The activity beta recorded at ``step`` (it changes during an activity ramp)."""
