@@ -77,3 +77,10 @@ def frame_every_for(record_every: int) -> int:
     """The default frame interval: the smallest multiple of ``record_every`` that is at
     least :data:`FRAME_STEPS` (1000 for the default record interval of 100)."""
     return -(-FRAME_STEPS // record_every) * record_every
+
+# ---------------------------------------------------------------- segmented images (tissues.labels)
+LABELS_MAX_GAP = 2               #: zero-valued lines up to this many pixels wide are membranes
+LABELS_BOUNDARY_TOLERANCE = 1.5  #: free-boundary polygons follow the pixels within this, pixels
+LABELS_Z_THRESHOLD_PIXELS = 2.0  #: vertices closer than this many pixels form a cluster for Z
+LABELS_T1_WINDOW_FRAMES = 10     #: window tau of k_T1 of a segmented movie, in frame intervals
+TRACK_MIN_OVERLAP = 0.5          #: overlap tracking: shared pixels / the smaller cell's, at least
