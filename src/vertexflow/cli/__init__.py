@@ -1,7 +1,7 @@
 """The ``vertexflow`` command line, one module per command group: :mod:`.run` (``run``,
 ``info``), :mod:`.shear` (``shear step|ramp``), :mod:`.activity` (``activity-ramp``,
 alias ``ramp``), :mod:`.media` (``plot``, ``movie``, ``export``), :mod:`.theory`
-(``theory``).
+(``theory``), :mod:`.labels` (``analyze-labels``).
 
 Parameters come from :mod:`vertexflow.defaults`, then a TOML file (``--config``), then the
 command line.  The library stays quiet; the command line asks for progress bars and
@@ -17,11 +17,11 @@ import sys
 from .._version import __version__
 from ..errors import Interrupted, VertexflowError
 from ..io.files import reason
-from . import activity, media, run, shear, theory
+from . import activity, labels, media, run, shear, theory
 from .common import Parser
 
 #: The command groups, in the order ``vertexflow --help`` lists them.
-GROUPS = (run, shear, media, activity, theory)
+GROUPS = (run, shear, media, activity, theory, labels)
 
 
 def build_parser() -> Parser:

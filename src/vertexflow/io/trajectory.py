@@ -272,15 +272,8 @@ class TrajectoryWriter(Writer):
         self._lock = lock
         self._staged = staged
         # dataset handles, looked up once (a lookup costs more than a small append)
-        missing = [name for name in OBSERVABLES if name not in file["observables"]]
-        if missing:
-            self._abandon()
-            raise TrajectoryError(
-                f"{self.path!r} has no series for the observable(s) {', '.join(missing)}, "
-                "registered after it was written; continue it with the observables it was "
-                "written with (unregister those)"
-            )
-        self._obs = {name: file["observables"][name] for name in OBSERVABLES}
+        self._obs = {name: file["observables"][name] for name in OBSERVABLES
+                     if name in file["observables"]}
         self._t1 = {name: file["t1"][name] for name in T1Records.FIELDS}
         self._frames = {name: file["frames"][name] for name in FRAME_FIELDS}
         steps = self._obs["step"]
@@ -307,15 +300,22 @@ class TrajectoryWriter(Writer):
     def create(cls, path, tissue: Tissue, model: VertexModel, params: dict, seed: int,
                frame_every: int, preparation: dict | None = None,
                overwrite: bool = False, protocol: dict | None = None,
-               inputs=()) -> "TrajectoryWriter":
+               inputs=(), observables=None) -> "TrajectoryWriter":
         """A new trajectory file at ``path`` (checked by
         :func:`~vertexflow.io.files.check_output` with ``overwrite`` and ``inputs``).
 
         The file appears at ``path`` with its first frame; until then (and if the run
         fails before it) an existing file there is untouched.  ``protocol`` describes a
         protocol beyond plain dynamics (e.g. a shear ramp), stored as JSON so that it can
-        be resumed."""
+        be resumed.  ``observables`` names the entries of the observables table to store
+        (default all; a segmented movie has no model stress or energy), and each record
+        must hold those."""
         frame_every = require_integer("frame_every", frame_every, 1)
+        observables = list(OBSERVABLES) if observables is None else list(observables)
+        for name in observables:
+            if name not in OBSERVABLES:
+                raise ParameterError(f"no observable named {name!r}; registered: "
+                                     f"{', '.join(OBSERVABLES)}")
         protocol = protocol or {}
         real = check_output(path, overwrite, inputs)
         lock = WriteLock(real).acquire()
@@ -338,8 +338,8 @@ class TrajectoryWriter(Writer):
             frames = f.create_group("frames")
             _frame_series(frames, tissue)
             obs = f.create_group("observables")
-            for entry in OBSERVABLES.values():
-                _series(obs, entry.name, entry.shape, entry.dtype)
+            for name in observables:
+                _series(obs, name, OBSERVABLES[name].shape, OBSERVABLES[name].dtype)
             t1 = f.create_group("t1")
             # repeated T1s (rhombile regime) make this log long and very compressible
             _series(t1, "step", (), "i8", compress=True)
@@ -392,6 +392,13 @@ class TrajectoryWriter(Writer):
                 check(json.loads(f.attrs["params"]), json.loads(f.attrs.get("protocol", "{}")))
             if int(f.attrs["schema_version"]) < SCHEMA_VERSION:
                 cls._upgrade(f)
+            missing = [name for name in OBSERVABLES if name not in f["observables"]]
+            if missing:
+                raise TrajectoryError(
+                    f"{str(path)!r} has no series for the observable(s) {', '.join(missing)}, "
+                    "registered after it was written; continue it with the observables it was "
+                    "written with (unregister those)"
+                )
             frames = f["frames"]
             if frames["step"].shape[0] == 0:
                 raise TrajectoryError(
@@ -694,10 +701,13 @@ class Trajectory:
         return self._read("frames/cell_ids", index)[:n_cells].astype(np.int64)
 
     def beta_at(self, step: int) -> float:
-        """The activity beta recorded at ``step`` (it changes during an activity ramp)."""
+        """The activity beta recorded at ``step`` (it changes during an activity ramp); the
+        model's if none is recorded."""
         steps = self._read("observables/step")
+        if steps.size == 0 or "beta" not in self._f["observables"]:
+            return self.model.beta
         k = int(np.searchsorted(steps, step, side="right")) - 1
-        return float(self._read("observables/beta", max(k, 0))) if steps.size else self.model.beta
+        return float(self._read("observables/beta", max(k, 0)))
 
     def model_at(self, step: int) -> VertexModel:
         """The model at ``step``, with the beta recorded then (activity ramps)."""

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from ..analysis import OBSERVABLES
 from ..errors import ParameterError
+from .tissue import run_description
 
 #: Components drawn for a (2, 2) tensor series.
 _TENSOR_COMPONENTS = (((0, 0), "xx"), ((0, 1), "xy"), ((1, 1), "yy"))
@@ -42,6 +43,6 @@ def plot_observables(traj, fig=None):
         ax.set_visible(False)
     for ax in axes[max(0, len(shown) - 2):len(shown)]:
         ax.set_xlabel(r"time ($\gamma / K_A A_0$)")
-    fig.suptitle(f"{traj.path}: beta = {traj.model.beta:g}, P0 = {traj.model.P0:g}", fontsize=9)
+    fig.suptitle(f"{traj.path}: {run_description(traj)}", fontsize=9)
     fig.tight_layout()
     return fig

@@ -228,8 +228,14 @@ def _t1_window(traj, frame: int, window: float | None):
 
 def frame_title(traj, frame: int) -> str:
     step = int(traj.frame_steps[frame])
-    return (f"step {step}, t = {float(traj.frame_times[frame]):g}, "
-            f"beta = {traj.beta_at(step):g}, P0 = {traj.model.P0:g}")
+    return f"step {step}, t = {float(traj.frame_times[frame]):g}, {run_description(traj, step)}"
+
+
+def run_description(traj, step: int = 0) -> str:
+    """``beta = ..., P0 = ...`` of a simulation; the pixel size of a segmented movie."""
+    if traj.protocol.get("kind") == "labels":
+        return f"segmented movie, pixel size {traj.params['pixel_size']:g}"
+    return f"beta = {traj.beta_at(step):g}, P0 = {traj.model.P0:g}"
 
 
 def plot_frame(traj, frame: int = -1, ax=None, color: str = "q", bars: bool = False,

@@ -51,6 +51,8 @@ from ..validation import require_choice, require_integer, require_number
 BORDERS = ("drop", "keep")
 #: Image files read with tifffile (others with imageio).
 TIFF_SUFFIXES = (".tif", ".tiff")
+#: The files of a folder of frames that are read (:func:`vertexflow.tissues.tracking.read_movie`).
+IMAGE_SUFFIXES = TIFF_SUFFIXES + (".png",)
 #: Largest distance, in pixels, a junction moves from its pixel corner when refined.
 MAX_JUNCTION_SHIFT = 1.5
 #: Fewest boundary cracks a segment needs for its line to refine a junction.
