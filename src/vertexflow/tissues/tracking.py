@@ -53,13 +53,15 @@ class Transitions(NamedTuple):
 @dataclass
 class Movie:
     """A segmented movie: one tissue per frame, the track id of every cell of every frame
-    (``ids[f][c]`` for cell ``c`` of frame ``f``), the frame times, and the T1
+    (``ids[f][c]`` for cell ``c`` of frame ``f``), its label in the frame's image
+    (``labels[f][c]``), the frame times, and the T1
     transitions between consecutive frames (``t1.step`` is the index of the later frame,
     ``t1.cells`` holds track ids: the two cells that lose contact, then the two that gain
     it; ``t1.xy`` the midpoint of the new edge)."""
 
     tissues: list
     ids: list
+    labels: list
     times: np.ndarray
     t1: Transitions
 
@@ -174,7 +176,7 @@ def segment_movie(frames, pixel_size: float = 1.0, frame_interval: float = 1.0,
         xy.append(p)
     frame = np.concatenate(frame)
     t1 = Transitions(frame, times[frame], np.concatenate(cells), np.concatenate(xy))
-    return Movie([s.tissue for s in segmented], ids, times, t1)
+    return Movie([s.tissue for s in segmented], ids, [s.labels for s in segmented], times, t1)
 
 
 def track_cells(segmented: list, method: str = "auto",
