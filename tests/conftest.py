@@ -68,3 +68,22 @@ def run_cli(capsys, *argv):
         code = exc.code
     out, err = capsys.readouterr()
     return code, out, err
+
+
+def central_t1(tissue):
+    """A copy of ``tissue`` with the flippable edge nearest the box centre flipped and
+    its new edge 0.4 long (8 pixels, visible), and the cells (C1, C2, C3, C4) of the
+    flip."""
+    centre = 0.5 * np.array([tissue.box.Lx, tissue.box.Ly])
+    from vertexflow.mesh import compute_geometry
+    from vertexflow.physics.t1 import flippable_edges
+    from vertexflow.physics import t1_flip
+
+    g = compute_geometry(tissue)
+    edges = flippable_edges(tissue)
+    far = [np.hypot(*(g.centre[[tissue.he_cell[e], tissue.he_cell[tissue.he_twin[e]]]]
+                      - centre).T).max() for e in edges]
+    after = tissue.copy()
+    cells = t1_flip(after, int(edges[int(np.argmin(far))]), 0.4)
+    after.validate()
+    return after, cells

@@ -6,28 +6,12 @@ import numpy as np
 import pytest
 
 import vertexflow as vf
+from conftest import central_t1
 from vertexflow.errors import ParameterError
-from vertexflow.mesh import compute_geometry
-from vertexflow.physics.t1 import flippable_edges
 from vertexflow.tissues.labels import to_labels
 from vertexflow.tissues.tracking import read_movie, segment_movie
 
 P = 20
-
-
-def central_t1(tissue):
-    """A copy of ``tissue`` with the flippable edge nearest the box centre flipped and
-    its new edge 0.4 long (8 pixels, visible), and the cells (C1, C2, C3, C4) of the
-    flip."""
-    centre = 0.5 * np.array([tissue.box.Lx, tissue.box.Ly])
-    g = compute_geometry(tissue)
-    edges = flippable_edges(tissue)
-    far = [np.hypot(*(g.centre[[tissue.he_cell[e], tissue.he_cell[tissue.he_twin[e]]]]
-                      - centre).T).max() for e in edges]
-    after = tissue.copy()
-    cells = vf.t1_flip(after, int(edges[int(np.argmin(far))]), 0.4)
-    after.validate()
-    return after, cells
 
 
 def as_pairs(cells):
@@ -136,7 +120,7 @@ def test_frames_from_stacks_folders_and_lists(tmp_path, t1_pair):
 
     first, second, _ = t1_pair
     stack = np.stack([first, second]).astype(np.uint16)
-    tifffile.imwrite(tmp_path / "stack.tif", stack)
+    tifffile.imwrite(tmp_path / "stack.tif", stack, photometric="minisblack")
     folder = tmp_path / "frames"
     folder.mkdir()
     for k, frame in enumerate(stack):
