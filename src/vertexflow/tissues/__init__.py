@@ -1,5 +1,8 @@
 """The tissues room: every way to make an initial tissue, and the registry of ``--init`` names.
 
+Tissues from segmented images: :mod:`.labels` (a label image to a tissue, and back) and
+:mod:`.tracking` (a segmented movie: tracked cells, velocities, T1 transitions).
+
 :data:`INITS` maps the name a run gives (``RunConfig.init``, ``vertexflow run --init``) to
 a :class:`Builder`: the function and the kind of box it makes.  Everything else asks the
 registry (the default number of cells, whether a tissue can be sheared or prepared
@@ -16,6 +19,7 @@ from ..errors import ParameterError
 from ..validation import lookup
 from .arrays import from_arrays
 from .clusters import four_cell_cluster, four_cell_periodic
+from .labels import from_labels, to_labels
 from .lattices import HEX_RADIUS, hexagonal, hexagonal_shape, merge_periodic_points, rhombile
 from .noise import perturb
 from .single import single_cell
@@ -72,4 +76,4 @@ def builder(name: str) -> Builder:
 
 __all__ = ["Builder", "INITS", "builder", "from_arrays", "hexagonal", "hexagonal_shape",
            "rhombile", "voronoi", "single_cell", "four_cell_cluster", "four_cell_periodic",
-           "perturb", "merge_periodic_points", "HEX_RADIUS"]
+           "perturb", "merge_periodic_points", "HEX_RADIUS", "from_labels", "to_labels"]
