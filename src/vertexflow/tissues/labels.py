@@ -264,7 +264,6 @@ def _fill_holes(lab: np.ndarray) -> bool:
     """Give holes of the background inside the tissue to the nearest cells, and
     everything a cell encloses (other cells included) to that cell."""
     from scipy import ndimage
-    from skimage.measure import regionprops
     from skimage.segmentation import expand_labels
 
     changed = False
@@ -276,12 +275,36 @@ def _fill_holes(lab: np.ndarray) -> bool:
         if holes.any():
             lab[holes] = expand_labels(lab, distance=max(lab.shape))[holes]
             changed = True
-    for region in regionprops(lab):
-        if region.area_filled != region.area:
-            rows, cols = region.slice
-            lab[rows, cols][region.image_filled & ~region.image] = region.label
-            changed = True
+    euler = _euler_numbers(lab)
+    present = np.bincount(lab.ravel(), minlength=euler.size) > 0
+    holed = np.flatnonzero((euler < 1) & present)
+    holed = holed[holed > 0]
+    if holed.size:
+        boxes = ndimage.find_objects(lab)
+        for label in holed.tolist():
+            window = lab[boxes[label - 1]]
+            mine = window == label
+            window[ndimage.binary_fill_holes(mine) & ~mine] = label
+        changed = True
     return changed
+
+
+def _euler_numbers(lab: np.ndarray) -> np.ndarray:
+    """The Euler characteristic V - E + F of every label's pixels (closed unit squares),
+    by label: 1 for a region without holes, 1 - h for one with h holes (a label that is
+    one region)."""
+    P = np.pad(lab, 1)
+    n = int(P.max()) + 1
+    faces = np.bincount(P.ravel(), minlength=n)
+    edges = np.zeros(n, dtype=np.int64)
+    for a, b in ((P[:-1, :], P[1:, :]), (P[:, :-1], P[:, 1:])):  # the two sides of each edge
+        edges += np.bincount(a.ravel(), minlength=n) + np.bincount(b.ravel(), minlength=n)
+        same = a == b
+        edges -= np.bincount(a[same], minlength=n)
+    blocks = np.sort(np.stack([P[:-1, :-1], P[:-1, 1:], P[1:, :-1], P[1:, 1:]]), axis=0)
+    distinct = np.concatenate([blocks[:1], np.where(blocks[1:] != blocks[:-1], blocks[1:], -1)])
+    corners = np.bincount(distinct[distinct >= 0], minlength=n)
+    return corners - edges + faces
 
 
 def _separate_diagonals(lab: np.ndarray) -> bool:
@@ -381,13 +404,14 @@ def _trace(lab: np.ndarray):
     bounds = np.append(first, key.size)
 
     # free boundary: follow the cracks within the tolerance (marks extra vertices)
-    for k in range(labels.size):
+    free = (np.add.reduceat((other == 0).astype(np.int64), first) > 0) \
+        | (np.add.reduceat(is_vertex[start].astype(np.int64), first) == 0)
+    for k in np.flatnonzero(free).tolist():
         s, e = bounds[k], bounds[k + 1]
-        if not np.any(other[s:e] == 0) and is_vertex[start[s:e]].any():
-            continue
         _mark_free_boundary(start[s:e], other[s:e], x[s:e], y[s:e], is_vertex)
     # every cell needs three vertices: split its longest segments (shared with the neighbour)
-    for k in range(labels.size):
+    few = np.add.reduceat(is_vertex[start].astype(np.int64), first) < 3
+    for k in np.flatnonzero(few).tolist():
         s, e = bounds[k], bounds[k + 1]
         while np.count_nonzero(is_vertex[start[s:e]]) < 3:
             at = np.flatnonzero(is_vertex[start[s:e]])
@@ -451,15 +475,16 @@ def _refine_junctions(positions, index_of, is_junction, start, other, crack_mid,
     segments k (normal n_k, centre c_k, weight w_k = number of cracks)."""
     n = start.size
     # segment of every crack: a new one starts at each vertex (and at each cell's start)
-    seg = np.cumsum(on_vertex | np.isin(np.arange(n), bounds[:-1])) - 1
     first_of_cell = np.zeros(n, dtype=bool)
     first_of_cell[bounds[:-1]] = True
-    # a cell's cycle starts at a vertex (cells have >= 3 vertices); if not, the cracks
-    # before its first vertex continue the segment that ends the cycle
-    for s, e in zip(bounds[:-1], bounds[1:]):
-        if not on_vertex[s]:
-            head = np.arange(s, s + int(np.argmax(on_vertex[s:e])))
-            seg[head] = seg[e - 1]
+    seg = np.cumsum(on_vertex | first_of_cell) - 1
+    # a cell's cycle need not start at a vertex: the cracks before its first vertex
+    # continue the segment that ends the cycle
+    group = np.cumsum(first_of_cell) - 1
+    count = np.cumsum(on_vertex)
+    before = count - (count - on_vertex)[bounds[:-1]][group]  # vertices so far in the cell
+    head = before == 0
+    seg[head] = seg[bounds[1:] - 1][group[head]]
     # every physical segment once: the side of the smaller label, or the one against the
     # background
     use = (other == 0) | (cell < other)
