@@ -261,3 +261,14 @@ def test_label_files_read_back(tmp_path):
     iio.imwrite(tmp_path / "a.png", image)
     for name in ("a.tif", "a.png"):
         np.testing.assert_array_equal(read_labels(tmp_path / name), image)
+
+
+def test_euler_numbers_count_holes():
+    from vertexflow.tissues.labels import _euler_numbers
+
+    image = np.zeros((12, 14), dtype=np.int64)
+    image[1:11, 1:13] = 1           # a cell with two holes: one filled by cell 2, one empty
+    image[3:5, 3:5] = 2
+    image[6:8, 8:10] = 0
+    image[2, 12] = 3                # a lone pixel: no hole
+    np.testing.assert_array_equal(_euler_numbers(image)[1:], [-1, 1, 1])

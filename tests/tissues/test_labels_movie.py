@@ -146,3 +146,23 @@ def _empty(tmp_path):
     folder = tmp_path / "empty"
     folder.mkdir()
     return folder
+
+
+def test_a_drawn_t1_exactly():
+    """Four cells drawn by hand: 1 and 2 share the middle edge, then 3 and 4 do."""
+    from vertexflow.tissues.tracking import neighbour_changes, overlaps
+    from vertexflow.tissues.labels import segment
+
+    before = np.zeros((40, 40), dtype=np.int64)
+    before[:, :10], before[:, 30:] = 3, 4
+    before[:20, 10:30], before[20:, 10:30] = 1, 2
+    after = before.copy()
+    after[18:22, 10:20], after[18:22, 20:30] = 3, 4
+    a, b = segment(before, border="keep"), segment(after, border="keep")
+    cells, xy = neighbour_changes(a.tissue, a.labels, b.tissue, b.labels)
+    assert as_pairs(cells) == [({1, 2}, {3, 4})]
+    np.testing.assert_allclose(xy, [[20.0, 20.0]], atol=1e-9)
+    la, lb, shared = overlaps(before, after)
+    table = {(int(x), int(y)): int(n) for x, y, n in zip(la, lb, shared)}
+    assert table == {(1, 1): 360, (1, 3): 20, (1, 4): 20, (2, 2): 360, (2, 3): 20, (2, 4): 20,
+                     (3, 3): 400, (4, 4): 400}

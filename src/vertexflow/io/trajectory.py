@@ -693,7 +693,7 @@ class Trajectory:
         """The track id of every cell of frame ``index`` (n_cells,) int64: the same id is
         the same cell in every frame.  A simulation's cells keep their index
         (``arange(n_cells)``); a segmented movie's ids come from its tracking
-        (:func:`vertexflow.tissues.tracking.track`)."""
+        (:func:`vertexflow.tissues.tracking.track_cells`)."""
         self._check_index(index)
         n_cells = int(self._counts(index)[2])
         if "cell_ids" not in self._f["frames"]:  # schema version 1

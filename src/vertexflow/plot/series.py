@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from ..analysis import OBSERVABLES
 from ..errors import ParameterError
-from .tissue import run_description
+from .tissue import run_description, time_label
 
 #: Components drawn for a (2, 2) tensor series.
 _TENSOR_COMPONENTS = (((0, 0), "xx"), ((0, 1), "xy"), ((1, 1), "yy"))
@@ -42,7 +42,7 @@ def plot_observables(traj, fig=None):
     for ax in axes[len(shown):]:
         ax.set_visible(False)
     for ax in axes[max(0, len(shown) - 2):len(shown)]:
-        ax.set_xlabel(r"time ($\gamma / K_A A_0$)")
+        ax.set_xlabel(time_label(traj))
     fig.suptitle(f"{traj.path}: {run_description(traj)}", fontsize=9)
     fig.tight_layout()
     return fig

@@ -231,6 +231,13 @@ def frame_title(traj, frame: int) -> str:
     return f"step {step}, t = {float(traj.frame_times[frame]):g}, {run_description(traj, step)}"
 
 
+def time_label(traj) -> str:
+    """The time axis label: simulation units, or those of a segmented movie's frame interval."""
+    if traj.protocol.get("kind") == "labels":
+        return "time (unit of the frame interval)"
+    return r"time ($\gamma / K_A A_0$)"
+
+
 def run_description(traj, step: int = 0) -> str:
     """``beta = ..., P0 = ...`` of a simulation; the pixel size of a segmented movie."""
     if traj.protocol.get("kind") == "labels":
