@@ -53,6 +53,7 @@ def test_the_trajectory_holds_the_movie(movie, analysis):
         traj.verify()
         assert traj.n_frames == 3 and traj.protocol == {"kind": "labels"}
         assert traj.params["pixel_size"] == 1 / P and traj.params["frame_interval"] == INTERVAL
+        assert traj.params["track"] == "label"  # the labels were tracked already
         np.testing.assert_array_equal(traj.frame_times, [0.0, 2.0, 4.0])
         obs = traj.observables
         assert not set(WITHOUT_MODEL) & set(obs)  # no model: no stress, energy, beta, speed
@@ -108,7 +109,7 @@ def test_a_folder_of_shuffled_frames_is_tracked_by_overlap(movie, tmp_path, caps
                            "--out", out, "--quiet")
     assert code == 0, err
     with open_trajectory(out) as traj:
-        assert traj.t1_log.step.tolist() == [1]
+        assert traj.t1_log.step.tolist() == [1] and traj.params["track"] == "overlap"
         cell_of_track = {}  # every track follows one cell: its original label in all frames
         for f, frame in enumerate(frames):
             xy = (area_centroids(traj.frame(f)) * P).astype(int)

@@ -58,6 +58,7 @@ def test_overlap_tracking_recovers_shuffled_labels(t1_pair):
     gen = np.random.default_rng(7)
     frames, perms = zip(*(shuffled(f, gen) for f in (first, second, second)))
     movie = segment_movie(list(frames), pixel_size=1 / P, track="auto")  # detects overlap
+    assert movie.tracking == "overlap"
     # the cell behind every track: the original label of its shuffled label, every frame
     identity = {}
     for f, perm in enumerate(perms):
@@ -74,6 +75,7 @@ def test_overlap_tracking_recovers_shuffled_labels(t1_pair):
 def test_tracked_labels_are_used_as_they_are(t1_pair):
     first, second, _ = t1_pair
     movie = segment_movie([first, second], pixel_size=1 / P, track="auto")
+    assert movie.tracking == "label"
     for ids, labels in zip(movie.ids, movie.labels):
         np.testing.assert_array_equal(ids, labels)
     assert set(movie.ids[0].tolist()) == set(movie.ids[1].tolist())

@@ -53,6 +53,15 @@ def add_parsers(sub) -> dict:
     p.add_argument("--track", default="auto", choices=TRACKING,
                    help="follow cells by label (already tracked), by overlap, or auto "
                         "(by label if the labels are tracked; default)")
+    p.add_argument("--max-gap", dest="max_gap", type=int, default=defaults.LABELS_MAX_GAP,
+                   help=f"zero-valued lines up to this many pixels wide are membranes, given "
+                        f"to the cells beside them (default {defaults.LABELS_MAX_GAP}; wider "
+                        "gaps between masks: raise it)")
+    p.add_argument("--min-overlap", dest="min_overlap", type=float,
+                   default=defaults.TRACK_MIN_OVERLAP,
+                   help=f"overlap tracking: the fraction of the smaller cell's pixels two "
+                        f"cells of consecutive frames must share (default "
+                        f"{defaults.TRACK_MIN_OVERLAP:g})")
     p.add_argument("--t1-window", dest="t1_window", type=float, default=None,
                    help=f"window tau of the T1 rate k_T1, in your time unit (default "
                         f"{defaults.LABELS_T1_WINDOW_FRAMES} frame intervals)")
@@ -66,6 +75,7 @@ def cmd_analyze_labels(args) -> int:
     movie = analyze_labels(args.frames, args.out, pixel_size=args.pixel_size,
                            frame_interval=args.frame_interval, border=args.border,
                            skeleton=args.skeleton, track=args.track, t1_window=args.t1_window,
+                           max_gap=args.max_gap, min_overlap=args.min_overlap,
                            overwrite=args.overwrite, progress=not args.quiet)
     print(f"wrote {args.out}: {movie.n_frames} frames, "
           f"{sum(t.n_cells for t in movie.tissues) / movie.n_frames:.0f} cells a frame, "
@@ -75,12 +85,15 @@ def cmd_analyze_labels(args) -> int:
 
 def analyze_labels(frames, out, pixel_size: float, frame_interval: float = 1.0,
                    border: str = "drop", skeleton: bool = False, track: str = "auto",
-                   t1_window: float | None = None, overwrite: bool = False,
+                   t1_window: float | None = None, max_gap: int = defaults.LABELS_MAX_GAP,
+                   min_overlap: float = defaults.TRACK_MIN_OVERLAP, overwrite: bool = False,
                    progress: bool = False):
     """Analyse the segmented movie ``frames`` (anything
     :func:`~vertexflow.tissues.tracking.read_movie` reads) into the trajectory ``out``;
     return its :class:`~vertexflow.tissues.tracking.Movie`.
 
+    ``border``, ``max_gap`` as in :func:`~vertexflow.tissues.labels.from_labels`, ``track``
+    and ``min_overlap`` as in :func:`~vertexflow.tissues.tracking.segment_movie`;
     ``t1_window`` (default :data:`~vertexflow.defaults.LABELS_T1_WINDOW_FRAMES` frame
     intervals) is the window tau of k_T1; Z counts vertices closer than
     :data:`~vertexflow.defaults.LABELS_Z_THRESHOLD_PIXELS` pixels as one cluster and
@@ -94,12 +107,13 @@ def analyze_labels(frames, out, pixel_size: float, frame_interval: float = 1.0,
     inputs = [] if isinstance(frames, np.ndarray) else [
         f for f in ([frames] if isinstance(frames, str) else frames) if isinstance(f, str)]
     images = read_movie(frames, skeleton)
-    movie = segment_movie(images, pixel_size, frame_interval, border, track,
-                          progress=progress)
+    movie = segment_movie(images, pixel_size, frame_interval, border, track, min_overlap,
+                          max_gap, progress=progress)
     z_threshold = defaults.LABELS_Z_THRESHOLD_PIXELS * pixel_size
     params = {"source": " ".join(inputs) or "arrays", "n_frames": movie.n_frames,
               "pixel_size": pixel_size, "frame_interval": frame_interval, "border": border,
-              "skeleton": bool(skeleton), "track": track, "t1_window": t1_window,
+              "skeleton": bool(skeleton), "track": movie.tracking, "max_gap": max_gap,
+              "min_overlap": min_overlap, "t1_window": t1_window,
               "z_threshold": z_threshold, "shape_tensor": SHAPE_TENSOR,
               "steps": movie.n_frames - 1, "record_every": 1, "frame_every": 1}
     stored = [name for name in OBSERVABLES if name not in WITHOUT_MODEL]

@@ -54,7 +54,8 @@ class Transitions(NamedTuple):
 class Movie:
     """A segmented movie: one tissue per frame, the track id of every cell of every frame
     (``ids[f][c]`` for cell ``c`` of frame ``f``), its label in the frame's image
-    (``labels[f][c]``), the frame times, and the T1
+    (``labels[f][c]``), the frame times, how the cells were tracked (``tracking``: "label"
+    or "overlap"), and the T1
     transitions between consecutive frames (``t1.step`` is the index of the later frame,
     ``t1.cells`` holds track ids: the two cells that lose contact, then the two that gain
     it; ``t1.xy`` the midpoint of the new edge)."""
@@ -63,6 +64,7 @@ class Movie:
     ids: list
     labels: list
     times: np.ndarray
+    tracking: str
     t1: Transitions
 
     @property
@@ -166,7 +168,7 @@ def segment_movie(frames, pixel_size: float = 1.0, frame_interval: float = 1.0,
             raise ParameterError(f"frame {k}: {exc}") from None
         bar.update(1)
     bar.close()
-    ids = track_cells(segmented, track, min_overlap)
+    ids, tracking = track_cells(segmented, track, min_overlap)
     times = frame_interval * np.arange(len(frames), dtype=np.float64)
     frame, cells, xy = [np.zeros(0, dtype=np.int64)], [np.zeros((0, 4), dtype=np.int64)], [np.zeros((0, 2))]
     for f in range(1, len(frames)):
@@ -176,13 +178,16 @@ def segment_movie(frames, pixel_size: float = 1.0, frame_interval: float = 1.0,
         xy.append(p)
     frame = np.concatenate(frame)
     t1 = Transitions(frame, times[frame], np.concatenate(cells), np.concatenate(xy))
-    return Movie([s.tissue for s in segmented], ids, [s.labels for s in segmented], times, t1)
+    return Movie([s.tissue for s in segmented], ids, [s.labels for s in segmented], times,
+                 tracking, t1)
 
 
 def track_cells(segmented: list, method: str = "auto",
-                min_overlap: float = TRACK_MIN_OVERLAP) -> list:
-    """The track id of every cell of every frame (a list of int64 arrays) of a list of
-    :class:`~vertexflow.tissues.labels.Segmented` frames (module docstring)."""
+                min_overlap: float = TRACK_MIN_OVERLAP) -> tuple:
+    """``(ids, method)``: the track id of every cell of every frame (a list of int64
+    arrays) of a list of :class:`~vertexflow.tissues.labels.Segmented` frames, and the
+    method used ("label" or "overlap"; ``method="auto"`` chooses, see the module
+    docstring)."""
     require_choice("track", method, TRACKING)
     min_overlap = require_number("min_overlap", min_overlap, minimum=0, strict=True)
     if min_overlap > 1:
@@ -192,7 +197,7 @@ def track_cells(segmented: list, method: str = "auto",
         method = "label" if all(_same_label_fraction(*p) >= LABELS_TRACKED
                                 for p in pairs) else "overlap"
     if method == "label":
-        return [s.labels.astype(np.int64) for s in segmented]
+        return [s.labels.astype(np.int64) for s in segmented], method
     ids = [segmented[0].labels.astype(np.int64)]
     next_id = int(ids[0].max()) + 1
     for f, (la, lb, shared) in enumerate(pairs, start=1):
@@ -216,7 +221,7 @@ def track_cells(segmented: list, method: str = "auto",
                 frame_ids[k] = next_id
                 next_id += 1
         ids.append(frame_ids)
-    return ids
+    return ids, method
 
 
 def overlaps(image_a, image_b):
