@@ -128,13 +128,18 @@ def test_border_keep_tiles_the_image_exactly():
     assert np.all(np.abs(area / 0.25 - count) < 0.5 * compute_geometry(seg.tissue).perimeter / 0.5)
 
 
-def test_skeleton_image_imports_with_the_same_adjacency():
+@pytest.mark.parametrize("width", [1, 2])
+def test_skeleton_image_imports_with_the_same_adjacency(width):
     tissue = vf.hexagonal(64, noise=0.04, seed=3)
     masks = to_labels(tissue, P)
-    # a Tissue Analyzer style skeleton: 1-pixel white membranes, black cells
+    # a Tissue Analyzer style skeleton: white membranes 1 pixel wide (the pixel before
+    # each boundary) or 2 (both pixels at it), black cells
     membrane = np.zeros(masks.shape, dtype=bool)
     membrane[:-1] |= masks[:-1] != masks[1:]
     membrane[:, :-1] |= masks[:, :-1] != masks[:, 1:]
+    if width == 2:
+        membrane[1:] |= masks[:-1] != masks[1:]
+        membrane[:, 1:] |= masks[:, :-1] != masks[:, 1:]
     skeleton = np.where(membrane, 255, 0).astype(np.uint8)
     labels = labels_from_skeleton(skeleton)
     assert labels[membrane].max() == 0
