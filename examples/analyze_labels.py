@@ -73,9 +73,19 @@ def main(argv=None) -> None:
     for name in ("q", "psi6", "Z"):
         a, b = sim[name], img[name]
         print(f"{name:10}{a.mean():12.4f}{b.mean():10.4f}{np.abs(a - b).mean():13.4f}")
-    print(f"T1s: the simulation flipped {len(flips.step)} edges "
-          f"({len({tuple(sorted(c)) for c in flips.cells.tolist()})} distinct cell quartets); "
-          f"{len(movie.t1.step)} neighbour exchanges are seen between frames")
+    # the image T1s in the simulation's cell indices (the ids are those of the first frame)
+    first = dict(zip(movie.ids[0].tolist(), movie.labels[0].tolist()))
+    to_cell = (lambda i: first[i] - 1) if args.tracked else None
+    flipped = {frozenset(c) for c in flips.cells.tolist()}
+    seen = {frozenset(c.tolist()) for c in movie.t1.cells}
+    print(f"T1s: the simulation flipped {len(flips.step)} edges ({len(flipped)} distinct cell "
+          f"quartets); the images show {len(movie.t1.step)} neighbour exchanges "
+          f"({len(seen)} distinct quartets)", end="")
+    if to_cell is not None:
+        seen = {frozenset(map(to_cell, q)) for q in seen if all(i in first for i in q)}
+        print(f", {len(seen & flipped)} of them among the simulation's flips")
+    else:
+        print(" (run with --tracked to compare them with the simulation's flips)")
 
 
 if __name__ == "__main__":

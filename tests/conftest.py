@@ -70,10 +70,10 @@ def run_cli(capsys, *argv):
     return code, out, err
 
 
-def central_t1(tissue):
+def central_t1(tissue, new_length: float = 0.4):
     """A copy of ``tissue`` with the flippable edge nearest the box centre flipped and
-    its new edge 0.4 long (8 pixels, visible), and the cells (C1, C2, C3, C4) of the
-    flip."""
+    its new edge ``new_length`` long (0.4: 8 pixels at 20 pixels per length, visible), and
+    the cells (C1, C2, C3, C4) of the flip."""
     centre = 0.5 * np.array([tissue.box.Lx, tissue.box.Ly])
     from vertexflow.mesh import compute_geometry
     from vertexflow.physics.t1 import flippable_edges
@@ -84,6 +84,6 @@ def central_t1(tissue):
     far = [np.hypot(*(g.centre[[tissue.he_cell[e], tissue.he_cell[tissue.he_twin[e]]]]
                       - centre).T).max() for e in edges]
     after = tissue.copy()
-    cells = t1_flip(after, int(edges[int(np.argmin(far))]), 0.4)
+    cells = t1_flip(after, int(edges[int(np.argmin(far))]), new_length)
     after.validate()
     return after, cells

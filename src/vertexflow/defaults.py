@@ -84,3 +84,4 @@ LABELS_BOUNDARY_TOLERANCE = 1.5  #: free-boundary polygons follow the pixels wit
 LABELS_Z_THRESHOLD_PIXELS = 2.0  #: vertices closer than this many pixels form a cluster for Z
 LABELS_T1_WINDOW_FRAMES = 10     #: window tau of k_T1 of a segmented movie, in frame intervals
 TRACK_MIN_OVERLAP = 0.5          #: overlap tracking: shared pixels / the smaller cell's, at least
+LABELS_T1_MIN_PIXELS = 2.0       #: a contact counts for T1s once its edge is this long, pixels

@@ -11,7 +11,7 @@ from vertexflow.errors import ParameterError
 from vertexflow.mesh import Box, Tissue, compute_geometry, elongation
 from vertexflow.tissues.labels import (clean_labels, from_labels, labels_from_skeleton,
                                        read_image, read_labels, segment, to_labels)
-from vertexflow.tissues.tracking import area_centroids, neighbours
+from vertexflow.tissues.tracking import area_centroids, contacts
 
 #: Pixels per cell length (sqrt(A0)) of the round trips, as the issue asks.
 P = 20
@@ -19,7 +19,7 @@ P = 20
 
 def pairs(tissue, ids):
     """The set of neighbouring pairs (by id) of a tissue."""
-    return {(a, b) for a, nb in neighbours(tissue, ids).items() for b in nb if a < b}
+    return set(contacts(tissue, ids))
 
 
 def edge_lengths(tissue):

@@ -41,6 +41,22 @@ def test_t1_between_two_frames_is_found_with_its_four_cells(t1_pair):
     np.testing.assert_allclose(movie.t1.xy[0], mid)
 
 
+def test_a_t1_through_an_unresolved_contact_is_found_once_and_flicker_is_not():
+    """A new edge of 0.06 (1.2 pixels) is shorter than LABELS_T1_MIN_PIXELS (2 pixels):
+    the exchange counts when the edge has grown past it, a frame later; an exchange that
+    goes back before that is no T1 (with no minimum length it makes two)."""
+    before = vf.voronoi(60, noise=0.0, seed=1)
+    short, cells = central_t1(before, new_length=0.06)
+    long, _ = central_t1(before, new_length=0.4)
+    a, s, l = (to_labels(t, P) for t in (before, short, long))
+    grown = segment_movie([a, s, l], pixel_size=1 / P, track="label")
+    assert grown.t1.step.tolist() == [2]
+    assert as_pairs(grown.t1.cells) == [({cells[0] + 1, cells[1] + 1}, {cells[2] + 1, cells[3] + 1})]
+    assert segment_movie([a, s, a, s, a], pixel_size=1 / P, track="label").t1.step.size == 0
+    every = segment_movie([a, s, a], pixel_size=1 / P, track="label", min_t1_length=0)
+    assert every.t1.step.tolist() == [1, 2]  # there and back again
+
+
 def test_no_t1_between_identical_frames(t1_pair):
     first, _, _ = t1_pair
     movie = segment_movie([first, first.copy()], pixel_size=1 / P)
@@ -152,7 +168,7 @@ def _empty(tmp_path):
 
 def test_a_drawn_t1_exactly():
     """Four cells drawn by hand: 1 and 2 share the middle edge, then 3 and 4 do."""
-    from vertexflow.tissues.tracking import neighbour_changes, overlaps
+    from vertexflow.tissues.tracking import overlaps, t1_transitions
     from vertexflow.tissues.labels import segment
 
     before = np.zeros((40, 40), dtype=np.int64)
@@ -161,7 +177,8 @@ def test_a_drawn_t1_exactly():
     after = before.copy()
     after[18:22, 10:20], after[18:22, 20:30] = 3, 4
     a, b = segment(before, border="keep"), segment(after, border="keep")
-    cells, xy = neighbour_changes(a.tissue, a.labels, b.tissue, b.labels)
+    frame, cells, xy = t1_transitions([a.tissue, b.tissue], [a.labels, b.labels])
+    assert frame.tolist() == [1]
     assert as_pairs(cells) == [({1, 2}, {3, 4})]
     np.testing.assert_allclose(xy, [[20.0, 20.0]], atol=1e-9)
     la, lb, shared = overlaps(before, after)

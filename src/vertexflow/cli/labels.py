@@ -62,6 +62,10 @@ def add_parsers(sub) -> dict:
                    help=f"overlap tracking: the fraction of the smaller cell's pixels two "
                         f"cells of consecutive frames must share (default "
                         f"{defaults.TRACK_MIN_OVERLAP:g})")
+    p.add_argument("--t1-min-pixels", dest="t1_min_pixels", type=float,
+                   default=defaults.LABELS_T1_MIN_PIXELS,
+                   help=f"a contact counts for T1s once its edge is this many pixels long "
+                        f"(default {defaults.LABELS_T1_MIN_PIXELS:g})")
     p.add_argument("--t1-window", dest="t1_window", type=float, default=None,
                    help=f"window tau of the T1 rate k_T1, in your time unit (default "
                         f"{defaults.LABELS_T1_WINDOW_FRAMES} frame intervals)")
@@ -76,6 +80,7 @@ def cmd_analyze_labels(args) -> int:
                            frame_interval=args.frame_interval, border=args.border,
                            skeleton=args.skeleton, track=args.track, t1_window=args.t1_window,
                            max_gap=args.max_gap, min_overlap=args.min_overlap,
+                           t1_min_pixels=args.t1_min_pixels,
                            overwrite=args.overwrite, progress=not args.quiet)
     print(f"wrote {args.out}: {movie.n_frames} frames, "
           f"{sum(t.n_cells for t in movie.tissues) / movie.n_frames:.0f} cells a frame, "
@@ -86,14 +91,16 @@ def cmd_analyze_labels(args) -> int:
 def analyze_labels(frames, out, pixel_size: float, frame_interval: float = 1.0,
                    border: str = "drop", skeleton: bool = False, track: str = "auto",
                    t1_window: float | None = None, max_gap: int = defaults.LABELS_MAX_GAP,
-                   min_overlap: float = defaults.TRACK_MIN_OVERLAP, overwrite: bool = False,
+                   min_overlap: float = defaults.TRACK_MIN_OVERLAP,
+                   t1_min_pixels: float = defaults.LABELS_T1_MIN_PIXELS, overwrite: bool = False,
                    progress: bool = False):
     """Analyse the segmented movie ``frames`` (anything
     :func:`~vertexflow.tissues.tracking.read_movie` reads) into the trajectory ``out``;
     return its :class:`~vertexflow.tissues.tracking.Movie`.
 
     ``border``, ``max_gap`` as in :func:`~vertexflow.tissues.labels.from_labels`, ``track``
-    and ``min_overlap`` as in :func:`~vertexflow.tissues.tracking.segment_movie`;
+    and ``min_overlap`` as in :func:`~vertexflow.tissues.tracking.segment_movie`, whose
+    ``min_t1_length`` is ``t1_min_pixels``;
     ``t1_window`` (default :data:`~vertexflow.defaults.LABELS_T1_WINDOW_FRAMES` frame
     intervals) is the window tau of k_T1; Z counts vertices closer than
     :data:`~vertexflow.defaults.LABELS_Z_THRESHOLD_PIXELS` pixels as one cluster and
@@ -108,12 +115,13 @@ def analyze_labels(frames, out, pixel_size: float, frame_interval: float = 1.0,
         f for f in ([frames] if isinstance(frames, str) else frames) if isinstance(f, str)]
     images = read_movie(frames, skeleton)
     movie = segment_movie(images, pixel_size, frame_interval, border, track, min_overlap,
-                          max_gap, progress=progress)
+                          max_gap, t1_min_pixels, progress=progress)
     z_threshold = defaults.LABELS_Z_THRESHOLD_PIXELS * pixel_size
     params = {"source": " ".join(inputs) or "arrays", "n_frames": movie.n_frames,
               "pixel_size": pixel_size, "frame_interval": frame_interval, "border": border,
               "skeleton": bool(skeleton), "track": movie.tracking, "max_gap": max_gap,
-              "min_overlap": min_overlap, "t1_window": t1_window,
+              "min_overlap": min_overlap, "t1_min_pixels": t1_min_pixels,
+              "t1_window": t1_window,
               "z_threshold": z_threshold, "shape_tensor": SHAPE_TENSOR,
               "steps": movie.n_frames - 1, "record_every": 1, "frame_every": 1}
     stored = [name for name in OBSERVABLES if name not in WITHOUT_MODEL]

@@ -4,7 +4,7 @@
 files or arrays); :func:`segment_movie` turns each into a tissue
 (:func:`~vertexflow.tissues.labels.segment`), gives every cell a *track id* that is the
 same in every frame it appears in (:func:`track`), and finds the T1 transitions between
-consecutive frames from the changes of neighbours (:func:`neighbour_changes`), as a
+frames from the changes of neighbours (:func:`t1_transitions`), as a
 :class:`Movie` with the cells' velocities (:meth:`Movie.velocities`).  docs/labels.md.
 
 Tracking: by label when the labels are already tracked (the same label is the same cell
@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .._progress import progress_bar
-from ..defaults import LABELS_MAX_GAP, TRACK_MIN_OVERLAP
+from ..defaults import LABELS_MAX_GAP, LABELS_T1_MIN_PIXELS, TRACK_MIN_OVERLAP
 from ..errors import ParameterError
 from ..mesh import Tissue, cell_polygons
 from ..validation import require_choice, require_number
@@ -148,13 +148,15 @@ def _frames_of(data: np.ndarray) -> list:
 def segment_movie(frames, pixel_size: float = 1.0, frame_interval: float = 1.0,
                   border: str = "drop", track: str = "auto",
                   min_overlap: float = TRACK_MIN_OVERLAP, max_gap: int = LABELS_MAX_GAP,
-                  progress: bool = False) -> Movie:
+                  min_t1_length: float = LABELS_T1_MIN_PIXELS, progress: bool = False) -> Movie:
     """The :class:`Movie` of a list of label images (see :func:`read_movie`).
 
     ``pixel_size``, ``border`` and ``max_gap`` as in
     :func:`~vertexflow.tissues.labels.from_labels`; ``frame_interval`` is the time between
     frames (its unit is the time unit of the results); ``track`` is "label", "overlap" or
-    "auto" (by label if the labels are tracked already, see the module docstring).
+    "auto" (by label if the labels are tracked already, see the module docstring);
+    ``min_t1_length`` (pixels) is the length a contact must reach to count for the T1s
+    (:func:`t1_transitions`).
     """
     frame_interval = require_number("frame_interval", frame_interval, minimum=0, strict=True)
     require_choice("track", track, TRACKING)
@@ -170,14 +172,9 @@ def segment_movie(frames, pixel_size: float = 1.0, frame_interval: float = 1.0,
     bar.close()
     ids, tracking = track_cells(segmented, track, min_overlap)
     times = frame_interval * np.arange(len(frames), dtype=np.float64)
-    frame, cells, xy = [np.zeros(0, dtype=np.int64)], [np.zeros((0, 4), dtype=np.int64)], [np.zeros((0, 2))]
-    for f in range(1, len(frames)):
-        c, p = neighbour_changes(segmented[f - 1].tissue, ids[f - 1], segmented[f].tissue, ids[f])
-        frame.append(np.full(c.shape[0], f, dtype=np.int64))
-        cells.append(c)
-        xy.append(p)
-    frame = np.concatenate(frame)
-    t1 = Transitions(frame, times[frame], np.concatenate(cells), np.concatenate(xy))
+    frame, cells, xy = t1_transitions([s.tissue for s in segmented], ids,
+                                      min_t1_length * pixel_size)
+    t1 = Transitions(frame, times[frame], cells, xy)
     return Movie([s.tissue for s in segmented], ids, [s.labels for s in segmented], times,
                  tracking, t1)
 
@@ -249,51 +246,86 @@ def _same_label_fraction(la, lb, shared) -> float:
 
 
 # ---------------------------------------------------------------------- T1 transitions
-def neighbours(tissue: Tissue, ids) -> dict:
-    """The track ids of the neighbours of every cell (by track id), through shared edges."""
-    h = np.flatnonzero((tissue.he_cell >= 0) & (tissue.he_cell[tissue.he_twin] >= 0))
+def contacts(tissue: Tissue, ids) -> dict:
+    """``{(a, b): length}``: every pair of neighbouring cells (track ids, ``a < b``) and
+    the total length of the edges they share."""
     ids = np.asarray(ids)
-    out = {int(i): set() for i in ids.tolist()}
-    for a, b in zip(ids[tissue.he_cell[h]].tolist(), ids[tissue.he_cell[tissue.he_twin[h]]].tolist()):
-        out[a].add(b)
+    h = np.flatnonzero((tissue.he_cell >= 0) & (tissue.he_cell[tissue.he_twin] >= 0))
+    a, b = ids[tissue.he_cell[h]], ids[tissue.he_cell[tissue.he_twin[h]]]
+    d = tissue.positions[tissue.he_tgt[h]] - tissue.positions[tissue.he_src[h]]
+    out: dict = {}
+    for x, y, length in zip(a.tolist(), b.tolist(), np.hypot(d[:, 0], d[:, 1]).tolist()):
+        if x < y:
+            out[(x, y)] = out.get((x, y), 0.0) + length
     return out
 
 
-def neighbour_changes(tissue_a: Tissue, ids_a, tissue_b: Tissue, ids_b):
-    """The T1 transitions between two frames, from their neighbour changes:
-    ``(cells (n, 4), xy (n, 2))`` with track ids ``(C1, C2, C3, C4)``.
+def t1_transitions(tissues: list, ids: list, min_length: float = 0.0):
+    """The T1 transitions of a sequence of frames, from their neighbour changes:
+    ``(frame (n,), cells (n, 4), xy (n, 2))``, cells as track ids ``(C1, C2, C3, C4)``.
 
-    C1 and C2 are neighbours in frame a and not in frame b, C3 and C4 in frame b and not
-    in frame a; all four are in both frames, C3 and C4 are common neighbours of C1 and
-    C2 in frame a, and C1 and C2 common neighbours of C3 and C4 in frame b (the four
-    cells of one neighbour exchange).  ``xy`` is the midpoint of the new edge C3-C4 in
-    frame b.  Each lost and each gained contact is used once.
+    A contact is *confirmed* once its shared edge is at least ``min_length`` long, and
+    stays confirmed as long as the two cells touch; C1 and C2 *lose* their contact in the
+    frame where a confirmed contact is gone, C3 and C4 *gain* theirs in the frame where
+    their contact is confirmed.  A loss and a later (or simultaneous) gain make a T1 when
+    C3 and C4 were common neighbours of C1 and C2 before the loss and C1 and C2 are common
+    neighbours of C3 and C4 at the gain (the four cells of one neighbour exchange); the
+    frames between may show neither contact (a four-fold vertex) or short ones.  A loss
+    is forgotten when the contact of C1 and C2 is confirmed again first, or one of them
+    leaves the field of view.  ``frame``
+    is the frame of the gain, ``xy`` the midpoint of the new edge C3-C4 there.  Contacts
+    shorter than ``min_length`` (e.g. 1-2 pixels: the pixels resolve them one way or the
+    other) therefore make no T1 by flickering.
     """
-    na, nb = neighbours(tissue_a, ids_a), neighbours(tissue_b, ids_b)
-    both = set(na) & set(nb)
-    lost = sorted({(a, b) for a in both for b in na[a] if a < b and b in both and b not in nb[a]})
-    gained = sorted({(c, d) for c in both for d in nb[c] if c < d and d in both and d not in na[c]})
-    used, cells = set(), []
-    for a, b in lost:
-        common_a = na[a] & na[b]
+    if len(tissues) != len(ids):
+        raise ParameterError(f"{len(tissues)} tissues but {len(ids)} arrays of ids; expected one "
+                             "each")
+    min_length = require_number("min_length", min_length, minimum=0)
+    frames, cells, xy = [], [], []
+    before = contacts(tissues[0], ids[0]) if tissues else {}
+    confirmed = {p for p, length in before.items() if length >= min_length}
+    pending: dict = {}  # lost contact -> the common neighbours of its cells before the loss
+    for f in range(1, len(tissues)):
+        now = contacts(tissues[f], ids[f])
+        present = set(ids[f].tolist())
+        near_before, near_now = _neighbour_sets(before), _neighbour_sets(now)
+        for a, b in sorted(confirmed - set(now)):
+            if a in present and b in present:
+                pending[(a, b)] = near_before.get(a, set()) & near_before.get(b, set())
+        gained = sorted(p for p, length in now.items()
+                        if p not in confirmed and length >= min_length)
+        confirmed = {p for p in confirmed if p in now} | set(gained)
+        pending = {p: common for p, common in pending.items()
+                   if p not in confirmed and p[0] in present and p[1] in present}
         for c, d in gained:
-            if (c, d) not in used and c in common_a and d in common_a \
-                    and a in nb[c] & nb[d] and b in nb[c] & nb[d]:
-                used.add((c, d))
-                cells.append((a, b, c, d))
-                break
+            both = near_now.get(c, set()) & near_now.get(d, set())
+            match = next((p for p, common in sorted(pending.items())
+                          if c in common and d in common and p[0] in both and p[1] in both), None)
+            if match is not None:
+                del pending[match]
+                frames.append(f)
+                cells.append((*match, c, d))
+                xy.append(_edge_midpoints(tissues[f], np.asarray(ids[f]), [(c, d)])[0])
+        before = now
     if not cells:
-        return np.zeros((0, 4), dtype=np.int64), np.zeros((0, 2))
-    cells = np.asarray(cells, dtype=np.int64)
-    return cells, _edge_midpoints(tissue_b, np.asarray(ids_b), cells[:, 2:])
+        return np.zeros(0, dtype=np.int64), np.zeros((0, 4), dtype=np.int64), np.zeros((0, 2))
+    return np.asarray(frames, dtype=np.int64), np.asarray(cells, dtype=np.int64), np.asarray(xy)
 
 
-def _edge_midpoints(tissue: Tissue, ids: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+def _neighbour_sets(pairs: dict) -> dict:
+    out: dict = {}
+    for a, b in pairs:
+        out.setdefault(a, set()).add(b)
+        out.setdefault(b, set()).add(a)
+    return out
+
+
+def _edge_midpoints(tissue: Tissue, ids: np.ndarray, pairs) -> np.ndarray:
     """The mean midpoint of the edges between the two cells (track ids) of every pair."""
     h = np.flatnonzero((tissue.he_cell >= 0) & (tissue.he_cell[tissue.he_twin] >= 0))
     left, right = ids[tissue.he_cell[h]], ids[tissue.he_cell[tissue.he_twin[h]]]
     mid = 0.5 * (tissue.positions[tissue.he_src[h]] + tissue.positions[tissue.he_tgt[h]])
-    out = np.empty((pairs.shape[0], 2))
-    for k, (c, d) in enumerate(pairs.tolist()):
-        out[k] = mid[(left == c) & (right == d)].mean(axis=0)
+    out = np.empty((len(pairs), 2))
+    for k, (c, d) in enumerate(pairs):
+        out[k] = mid[((left == c) & (right == d)) | ((left == d) & (right == c))].mean(axis=0)
     return out
