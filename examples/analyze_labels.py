@@ -9,7 +9,7 @@
    image observables with the simulation's own at the same steps: q, psi6, Z, and the
    T1 transitions seen between frames against the flips the simulation made.
 
-Run:  python examples/analyze_labels.py --out labels_demo   (about a minute)
+Run:  python examples/analyze_labels.py --out labels_demo [--tracked]   (about 10 s)
 Then: vertexflow info labels_demo/analysis.h5; vertexflow movie labels_demo/analysis.h5
 """
 
@@ -73,20 +73,16 @@ def main(argv=None) -> None:
     for name in ("q", "psi6", "Z"):
         a, b = sim[name], img[name]
         print(f"{name:10}{a.mean():12.4f}{b.mean():10.4f}{np.abs(a - b).mean():13.4f}")
-    # the image T1s in the simulation's cell indices (the ids are those of the first frame)
-    first = dict(zip(movie.ids[0].tolist(), movie.labels[0].tolist()))
-    to_cell = (lambda i: first[i] - 1) if args.tracked else None
     flipped = {frozenset(c) for c in flips.cells.tolist()}
-    seen = {frozenset(c.tolist()) for c in movie.t1.cells}
+    seen = {frozenset(c) for c in movie.t1.cells.tolist()}
     print(f"T1s: the simulation flipped {len(flips.step)} edges ({len(flipped)} distinct cell "
           f"quartets); the images show {len(movie.t1.step)} neighbour exchanges "
           f"({len(seen)} distinct quartets)", end="")
-    if to_cell is not None:
-        seen = {frozenset(map(to_cell, q)) for q in seen if all(i in first for i in q)}
+    if args.tracked:  # the track ids are the labels, cell index + 1
+        seen = {frozenset(i - 1 for i in q) for q in seen}
         print(f", {len(seen & flipped)} of them among the simulation's flips")
     else:
         print(" (run with --tracked to compare them with the simulation's flips)")
-
 
 if __name__ == "__main__":
     main()

@@ -150,6 +150,8 @@ def test_frames_from_stacks_folders_and_lists(tmp_path, t1_pair):
         assert len(frames) == 2
         for a, b in zip(frames, stack):
             np.testing.assert_array_equal(a, b)
+    movie = segment_movie([folder / "frame_000.png", folder / "frame_001.png"], pixel_size=1 / P)
+    assert movie.n_frames == 2 and movie.t1.step.tolist() == [1]
     with pytest.raises(ParameterError, match="holds no image"):
         read_movie(_empty(tmp_path))
     with pytest.raises(ParameterError, match="one shape"):

@@ -160,7 +160,7 @@ def segment_movie(frames, pixel_size: float = 1.0, frame_interval: float = 1.0,
     """
     frame_interval = require_number("frame_interval", frame_interval, minimum=0, strict=True)
     require_choice("track", track, TRACKING)
-    frames = read_movie(frames) if not isinstance(frames, list) else frames
+    frames = read_movie(frames)
     segmented = []
     bar = progress_bar(len(frames), progress, unit="frame", desc="segment")
     for k, frame in enumerate(frames):
