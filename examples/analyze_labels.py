@@ -38,6 +38,8 @@ def main(argv=None) -> None:
     parser.add_argument("--tracked", action="store_true",
                         help="keep the labels tracked (the cell index) instead of shuffling")
     parser.add_argument("--seed", type=int, default=3)
+    parser.add_argument("--figure", help="also draw a frame's pixels under its traced "
+                                         "tissue into this image (docs/labels.png)")
     args = parser.parse_args(argv)
     import tifffile
 
@@ -78,11 +80,42 @@ def main(argv=None) -> None:
     print(f"T1s: the simulation flipped {len(flips.step)} edges ({len(flipped)} distinct cell "
           f"quartets); the images show {len(movie.t1.step)} neighbour exchanges "
           f"({len(seen)} distinct quartets)", end="")
+    if args.figure:
+        draw(frames, movie, 1 / args.pixels, args.figure)
     if args.tracked:  # the track ids are the labels, cell index + 1
         seen = {frozenset(i - 1 for i in q) for q in seen}
         print(f", {len(seen & flipped)} of them among the simulation's flips")
     else:
         print(" (run with --tracked to compare them with the simulation's flips)")
+
+def draw(frames, movie, pixel_size: float, path) -> None:
+    """The last frame with a T1: its label image (shuffled colours), the traced tissue's
+    edges over it, and the T1s seen in it (crosses)."""
+    from matplotlib.figure import Figure
+
+    f = int(movie.t1.step[-1]) if len(movie.t1.step) else movie.n_frames - 1
+    image, tissue = frames[f], movie.tissues[f]
+    fig = Figure(figsize=(4.2, 4.2))
+    ax = fig.add_axes([0.01, 0.01, 0.98, 0.93])
+    colours = np.random.default_rng(0).random(int(image.max()) + 1)
+    colours[0] = np.nan
+    h, w = image.shape
+    ax.imshow(colours[image], origin="lower", cmap="Pastel1", interpolation="nearest",
+              extent=(0, w * pixel_size, 0, h * pixel_size))
+    edges = tissue.edges
+    segments = np.stack([tissue.positions[tissue.he_src[edges]],
+                         tissue.positions[tissue.he_tgt[edges]]], axis=1)
+    from matplotlib.collections import LineCollection
+
+    ax.add_collection(LineCollection(segments, colors="k", linewidths=0.8))
+    ax.plot(*tissue.positions[tissue.vertex_degrees() >= 3].T, ".", color="k", ms=2)
+    here = movie.t1.step == f
+    ax.plot(*movie.t1.xy[here].T, "x", color="red", ms=9, mew=2)
+    ax.set_title(f"frame {f}: pixels, traced tissue, T1s (x)", fontsize=9)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    fig.savefig(path, dpi=80)
+
 
 if __name__ == "__main__":
     main()
