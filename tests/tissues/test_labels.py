@@ -193,22 +193,33 @@ def test_cleaning_repairs_what_cannot_be_traced():
     segment(image, border="keep").tissue.validate()
 
 
-@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("seed", range(40))
 def test_any_label_image_gives_a_valid_tissue(seed):
-    """Blocky random labels with noise, holes and background: the cleaning makes them
-    traceable and the tissue passes validate() (both border treatments)."""
+    """Blocky random labels (2 to 12 blocks a side of 2 to 6 pixels) with up to 30 % of
+    the pixels random: holes, background, cells of one or two pixels, checkerboards.  The
+    cleaning makes them traceable and the tissue passes validate() (both border
+    treatments; 2000 more such images were checked once; seeds 221 and 285 of them found
+    collinear and folded tiny cells)."""
     gen = np.random.default_rng(seed)
-    image = np.kron(gen.integers(0, 9, (8, 8)), np.ones((5, 5), dtype=np.int64))
-    noise = gen.random(image.shape) < 0.08
-    image[noise] = gen.integers(0, 9, noise.sum())
+    n, k = gen.integers(2, 12), gen.integers(2, 7)
+    image = np.kron(gen.integers(0, gen.integers(2, 12), (n, n)), np.ones((k, k), dtype=np.int64))
+    noise = gen.random(image.shape) < gen.uniform(0, 0.3)
+    image[noise] = gen.integers(0, 12, noise.sum())
     for border in ("keep", "drop"):
         try:
-            seg = segment(image, pixel_size=0.3, border=border)
+            seg = segment(image, pixel_size=0.3, border=border, max_gap=int(gen.integers(0, 3)))
         except ParameterError as exc:  # dropping the border cells may leave none
-            assert border == "drop" and "border='keep'" in str(exc)
+            assert border == "drop" and "border='keep'" in str(exc) or "holds no cell" in str(exc)
             continue
         seg.tissue.validate()
         assert seg.tissue.n_cells == seg.labels.size == np.unique(seg.image[seg.image > 0]).size
+
+
+@pytest.mark.parametrize("seed", [221, 285])
+def test_tiny_cells_neither_collinear_nor_folded(seed):
+    """A two-pixel cell whose three junctions lie on one pixel edge (seed 221), and one
+    that its refined junctions would fold (285): both come out valid."""
+    test_any_label_image_gives_a_valid_tissue(seed)
 
 
 # ------------------------------------------------------------------------ refused input

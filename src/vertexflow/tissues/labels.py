@@ -409,15 +409,13 @@ def _trace(lab: np.ndarray):
     for k in np.flatnonzero(free).tolist():
         s, e = bounds[k], bounds[k + 1]
         _mark_free_boundary(start[s:e], other[s:e], x[s:e], y[s:e], is_vertex)
-    # every cell needs three vertices: split its longest segments (shared with the neighbour)
-    few = np.add.reduceat(is_vertex[start].astype(np.int64), first) < 3
-    for k in np.flatnonzero(few).tolist():
+    # every cell needs three vertices spanning an area: add the corner farthest from the
+    # chord of its run of cracks (a 2-fold vertex shared with the neighbour on that run)
+    for k in np.flatnonzero(_flat_cells(is_vertex[start], x, y, group, labels.size)).tolist():
         s, e = bounds[k], bounds[k + 1]
-        while np.count_nonzero(is_vertex[start[s:e]]) < 3:
-            at = np.flatnonzero(is_vertex[start[s:e]])
-            gaps = np.diff(np.append(at, at[0] + (e - s)))
-            j = int(np.argmax(gaps))
-            is_vertex[start[s + (at[j] + gaps[j] // 2) % (e - s)]] = True
+        while (np.count_nonzero(is_vertex[start[s:e]]) < 3
+               or _signed_area(np.stack([x[s:e], y[s:e]], axis=1)[is_vertex[start[s:e]]]) <= 0):
+            is_vertex[start[s + _farthest_corner(is_vertex[start[s:e]], x[s:e], y[s:e])]] = True
 
     vertex_corner = np.flatnonzero(is_vertex)
     index_of = np.full(n_corners, -1, dtype=np.int64)
@@ -426,9 +424,22 @@ def _trace(lab: np.ndarray):
                          axis=1).astype(np.float64)
     on_vertex = is_vertex[start]
     cells = [index_of[start[s:e][on_vertex[s:e]]] for s, e in zip(bounds[:-1], bounds[1:])]
+    corner = positions.copy()
     _refine_junctions(positions, index_of, is_junction, start, other, crack_mid, on_vertex,
                       np.repeat(labels, length), bounds)
+    # a tiny cell may fold when its junctions move: those go back to their pixel corners
+    for _ in range(MAX_CLEANING_ROUNDS):
+        folded = [vs for vs in cells if _signed_area(positions[vs]) <= 0]
+        if not folded:
+            break
+        back = np.concatenate(folded)
+        positions[back] = corner[back]
     return positions, cells, labels
+
+
+def _signed_area(points: np.ndarray) -> float:
+    return 0.5 * float(np.sum(points[:, 0] * np.roll(points[:, 1], -1)
+                              - np.roll(points[:, 0], -1) * points[:, 1]))
 
 
 def _mark_free_boundary(start, other, x, y, is_vertex) -> None:
@@ -454,6 +465,42 @@ def _mark_free_boundary(start, other, x, y, is_vertex) -> None:
         pts = np.stack([x[idx], y[idx]], axis=1)
         keep = approximate_polygon(pts, LABELS_BOUNDARY_TOLERANCE)
         is_vertex[start[idx[_rows_of(pts, keep)]]] = True
+
+
+def _flat_cells(marked: np.ndarray, x: np.ndarray, y: np.ndarray, group: np.ndarray,
+                n_cells: int) -> np.ndarray:
+    """Which cells have fewer than three vertices or vertices that span no area (the
+    polygon of the ``marked`` corners of each cell's boundary cycle, cells ``group``)."""
+    sel = np.flatnonzero(marked)
+    g = group[sel]
+    count = np.bincount(g, minlength=n_cells)
+    starts = np.r_[True, g[1:] != g[:-1]]
+    ends = np.r_[g[1:] != g[:-1], True]
+    nxt = np.arange(sel.size) + 1
+    nxt[ends] = np.flatnonzero(starts)
+    cross = x[sel] * y[sel[nxt]] - x[sel[nxt]] * y[sel]
+    return (count < 3) | (np.bincount(g, cross, n_cells) <= 0)
+
+
+def _farthest_corner(marked: np.ndarray, x: np.ndarray, y: np.ndarray) -> int:
+    """The corner of a cell's boundary cycle (corners ``x, y``, vertices ``marked``,
+    at least one) farthest from the chord between the vertices before and after it."""
+    n = marked.size
+    at = np.flatnonzero(marked)
+    best, where = -1.0, 0
+    for a, b in zip(at, np.append(at[1:], at[0] + n)):
+        inside = np.arange(a + 1, b) % n
+        if inside.size == 0:
+            continue
+        p0 = np.array([x[a], y[a]])
+        chord = np.array([x[b % n], y[b % n]]) - p0
+        rel = np.stack([x[inside], y[inside]], axis=1) - p0
+        length = np.hypot(*chord)
+        dist = (np.abs(chord[0] * rel[:, 1] - chord[1] * rel[:, 0]) / length if length
+                else np.hypot(rel[:, 0], rel[:, 1]))
+        if dist.max() > best:
+            best, where = float(dist.max()), int(inside[np.argmax(dist)])
+    return where
 
 
 def _rows_of(points: np.ndarray, subset: np.ndarray) -> np.ndarray:
