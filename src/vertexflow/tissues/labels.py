@@ -21,9 +21,12 @@ free boundary (docs/labels.md):
 3. *edges*: straight segments between junctions, as in the vertex model; on the free
    boundary (cells against the background) the cracks are followed within
    ``LABELS_BOUNDARY_TOLERANCE`` pixels (Douglas-Peucker), giving extra 2-fold vertices;
+   a cell with fewer than three vertices, or with its vertices on one line, gets the
+   corner of its outline farthest from their chords;
 4. *sub-pixel junctions*: each junction is moved to the least-squares intersection
    of the straight lines fitted to the boundary segments that meet there (the straight
-   edges of the vertex model), if that lies within 1.5 pixels of its corner.
+   edges of the vertex model), if that lies within 1.5 pixels of its corner (and folds
+   no tiny cell: those keep their pixel corners).
 
 Coordinates: pixel ``(row, col)`` covers ``col <= x / s <= col + 1`` and
 ``row <= y / s <= row + 1`` for the pixel size ``s``: x runs along columns and y along
