@@ -77,18 +77,25 @@ class Movie:
         before and after (central difference), or to the one neighbouring frame it is in
         (one-sided); NaN for a cell seen in one frame only."""
         centres = [area_centroids(t) for t in self.tissues]
-        where = [dict(zip(ids.tolist(), range(len(ids)))) for ids in self.ids]
         out = []
         for f in range(self.n_frames):
-            v = np.full((len(self.ids[f]), 2), np.nan)
-            for k, cell_id in enumerate(self.ids[f].tolist()):
-                lo = f - 1 if f > 0 and cell_id in where[f - 1] else f
-                hi = f + 1 if f + 1 < self.n_frames and cell_id in where[f + 1] else f
-                if hi > lo:
-                    v[k] = ((centres[hi][where[hi][cell_id]] - centres[lo][where[lo][cell_id]])
-                            / (self.times[hi] - self.times[lo]))
+            lo, lo_t = self._neighbouring(f, max(f - 1, 0), centres)
+            hi, hi_t = self._neighbouring(f, min(f + 1, self.n_frames - 1), centres)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                v = (hi - lo) / (hi_t - lo_t)[:, None]
+            v[hi_t == lo_t] = np.nan
             out.append(v)
         return out
+
+    def _neighbouring(self, f: int, g: int, centres: list):
+        """The centres of frame ``f``'s cells in frame ``g`` and the time of ``g``, or
+        their centres and time in ``f`` for the cells not in ``g``."""
+        ids, there = self.ids[f], self.ids[g]
+        order = np.argsort(there)
+        k = order[np.minimum(np.searchsorted(there, ids, sorter=order), there.size - 1)]
+        found = there[k] == ids
+        return (np.where(found[:, None], centres[g][k], centres[f]),
+                np.where(found, self.times[g], self.times[f]))
 
 
 def area_centroids(tissue: Tissue) -> np.ndarray:
@@ -249,15 +256,15 @@ def _same_label_fraction(la, lb, shared) -> float:
 def contacts(tissue: Tissue, ids) -> dict:
     """``{(a, b): length}``: every pair of neighbouring cells (track ids, ``a < b``) and
     the total length of the edges they share."""
-    ids = np.asarray(ids)
+    ids = np.asarray(ids, dtype=np.int64)
     h = np.flatnonzero((tissue.he_cell >= 0) & (tissue.he_cell[tissue.he_twin] >= 0))
     a, b = ids[tissue.he_cell[h]], ids[tissue.he_cell[tissue.he_twin[h]]]
-    d = tissue.positions[tissue.he_tgt[h]] - tissue.positions[tissue.he_src[h]]
-    out: dict = {}
-    for x, y, length in zip(a.tolist(), b.tolist(), np.hypot(d[:, 0], d[:, 1]).tolist()):
-        if x < y:
-            out[(x, y)] = out.get((x, y), 0.0) + length
-    return out
+    keep = a < b
+    d = tissue.positions[tissue.he_tgt[h[keep]]] - tissue.positions[tissue.he_src[h[keep]]]
+    base = int(ids.max()) + 1 if ids.size else 1
+    pairs, which = np.unique(a[keep] * base + b[keep], return_inverse=True)
+    length = np.bincount(which, np.hypot(d[:, 0], d[:, 1]), pairs.size)
+    return dict(zip(zip((pairs // base).tolist(), (pairs % base).tolist()), length.tolist()))
 
 
 def t1_transitions(tissues: list, ids: list, min_length: float = 0.0):
