@@ -118,6 +118,28 @@ def test_a_folder_of_shuffled_frames_is_tracked_by_overlap(movie, tmp_path, caps
         assert len(set(traj.cell_ids(0)) & set(traj.cell_ids(2))) > 0.9 * traj.frame(0).n_cells
 
 
+def test_one_skeleton_image(movie, tmp_path, capsys):
+    """A single Tissue Analyzer style handCorrection image (white 1-pixel membranes)."""
+    import imageio.v3 as iio
+
+    _, frames, _ = movie
+    masks = frames[0]
+    membrane = np.zeros(masks.shape, dtype=bool)
+    membrane[:-1] |= masks[:-1] != masks[1:]
+    membrane[:, :-1] |= masks[:, :-1] != masks[:, 1:]
+    iio.imwrite(tmp_path / "handCorrection.png", np.where(membrane, 255, 0).astype(np.uint8))
+    out = tmp_path / "one.h5"
+    code, _, err = run_cli(capsys, "analyze-labels", tmp_path / "handCorrection.png",
+                           "--skeleton", "--pixel-size", 1 / P, "--out", out, "--quiet")
+    assert code == 0, err
+    with open_trajectory(out) as traj:
+        direct = from_labels(masks, pixel_size=1 / P)
+        assert traj.n_frames == 1 and abs(traj.frame(0).n_cells - direct.n_cells) <= 2
+        assert traj.observables["q"][0] == pytest.approx(
+            elongation(compute_geometry(direct).q_active).mean(), abs=0.02)
+        assert traj.observables["k_T1"][0] == 0 and traj.params["skeleton"] is True
+
+
 def test_bad_input_exits_2_with_one_line(movie, tmp_path, capsys):
     import tifffile
 
