@@ -123,3 +123,10 @@ DEFECT_T1_WINDOW = 200.0  #: tau, the window of the T1 rate near defects (supple
 DEFECT_MAX_GRID_NODES = 4 * 10**6
 #: Largest kernel cut-off radius, in grid spacings (each cell adds to ~3 r^2 nodes).
 DEFECT_MAX_KERNEL_RADIUS = 200
+# ---------------------------------------------------------------- segmented images (tissues.labels)
+LABELS_MAX_GAP = 2               #: zero-valued lines up to this many pixels wide are membranes
+LABELS_BOUNDARY_TOLERANCE = 1.5  #: free-boundary polygons follow the pixels within this, pixels
+LABELS_Z_THRESHOLD_PIXELS = 2.0  #: vertices closer than this many pixels form a cluster for Z
+LABELS_T1_WINDOW_FRAMES = 10     #: window tau of k_T1 of a segmented movie, in frame intervals
+TRACK_MIN_OVERLAP = 0.5          #: overlap tracking: shared pixels / the smaller cell's, at least
+LABELS_T1_MIN_PIXELS = 2.0       #: a contact counts for T1s once its edge is this long, pixels
