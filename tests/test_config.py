@@ -47,5 +47,5 @@ def test_a_small_system_fixes_its_number_of_cells():
     assert RunConfig(init="single").cells == 1
     with pytest.raises(vf.ParameterError, match="--cells 1"):
         RunConfig(init="single", cells=10)
-    with pytest.raises(vf.ParameterError, match="valid ones are hexagonal, voronoi, single"):
+    with pytest.raises(vf.ParameterError, match="valid ones are hexagonal, voronoi, rhombile, single"):
         RunConfig(init="triangular")
