@@ -123,11 +123,16 @@ def test_maps_refuse_an_even_size_and_a_tiny_window():
 class HandTrajectory:
     """A trajectory made by hand: the given tissues at the given times, a T1 log."""
 
-    def __init__(self, tissues, times, t1=None, model=None):
+    def __init__(self, tissues, times, t1=None, model=None, ids=None, protocol=None):
         self.tissues, self.frame_times = tissues, np.asarray(times, float)
         self.frame_steps = np.round(self.frame_times / 0.01).astype(np.int64)
         self.t1_log = t1 if t1 is not None else T1Records.empty()
         self.model = model or vf.VertexModel(beta=0.4)
+        self.ids = ids
+        self.protocol = protocol or {}
+
+    def cell_ids(self, index):
+        return np.arange(self.tissues[index].n_cells) if self.ids is None else self.ids[index]
 
     @property
     def n_frames(self):
@@ -158,6 +163,31 @@ def test_cell_velocities_of_a_uniformly_moving_tissue():
     assert np.isnan(cell_velocities(HandTrajectory([tissue], [0.0]), 0)).all()
     with pytest.raises(ParameterError, match="out of range"):
         cell_velocities(traj, 4)
+
+
+def test_cell_velocities_follow_track_ids_not_indices():
+    """A segmented movie: the cells of each frame in another order; in the last frame the
+    cell of track 4 has a new track id (it left and another came in)."""
+    tissue = vf.voronoi(20, seed=7)
+    v = np.array([0.1, 0.05])
+    rng = np.random.default_rng(1)
+    frames, ids = [], []
+    for t in (0.0, 1.0, 2.0):
+        moved = translated(tissue, v * t)
+        order = rng.permutation(20)
+        polygons = vf.mesh.cell_polygons(moved)
+        frames.append(vf.from_arrays(moved.positions, [list(polygons.vertex_id[
+            polygons.offsets[c]:polygons.offsets[c + 1]]) for c in order],
+            box_size=(moved.box.Lx, moved.box.Ly)))
+        ids.append(np.where(order == 4, 99, order) if t == 2 else order)
+    traj = HandTrajectory(frames, [0.0, 1.0, 2.0], ids=ids)
+    middle = cell_velocities(traj, 1)
+    gone = ids[1] == 4
+    np.testing.assert_allclose(middle[~gone], np.tile(v, (19, 1)), atol=1e-9)
+    assert np.isnan(middle[gone]).all()
+    last = cell_velocities(traj, 2)
+    np.testing.assert_allclose(last[ids[2] != 99], np.tile(v, (19, 1)), atol=1e-9)
+    assert np.isnan(last[ids[2] == 99]).all()
 
 
 def test_cell_velocities_central_difference():
@@ -235,14 +265,16 @@ def test_analyze_defects_on_a_simulated_run(t1_run, tmp_path):
             analyze_defects(traj, frames=[n])
 
 
-def test_cells_of_another_count_have_no_velocity_and_maps_need_no_stress():
-    """A neighbouring frame with another number of cells (a segmented movie without track
-    ids): velocities unknown; ``stress=False`` (no model) leaves out the stress map."""
+def test_cells_of_no_common_track_have_no_velocity_and_a_movie_needs_no_stress():
+    """Two frames of a segmented movie with no track in common: velocities unknown; a
+    segmented movie (protocol "labels", no model) gets no stress map."""
     a, b = vf.voronoi(40, seed=1), vf.voronoi(42, seed=2)
-    traj = HandTrajectory([a, b], [0.0, 1.0])
+    traj = HandTrajectory([a, b], [0.0, 1.0], ids=[np.arange(40), 100 + np.arange(42)],
+                          protocol={"kind": "labels"})
     assert np.isnan(cell_velocities(traj, 0)).all()
-    ds = analyze_defects(traj, stress=False)
+    ds = analyze_defects(traj)
     assert "sigma_iso" not in ds and "chi" in ds
+    assert "sigma_iso" in analyze_defects(traj, stress=True, frames=[0])
     assert np.isnan(ds["vx"].values).all() and ds["n_defects_flow"].values.tolist() == [0, 0]
     assert ds["n_defects"].values.sum() == ds.sizes["defect"] - np.count_nonzero(
         np.abs(ds["defect_charge"].values) != 0.5)

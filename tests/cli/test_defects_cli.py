@@ -78,5 +78,5 @@ def test_the_trajectory_is_never_the_output(t1_run, capsys):
     _, path = t1_run
     before = path.read_bytes()
     code, _, err = run_cli(capsys, "defects", path, "--out", path, "--quiet")
-    assert code == 2 and "is the trajectory this command reads" in err
+    assert code == 2 and "is a file this command reads or writes" in err
     assert path.read_bytes() == before

@@ -95,6 +95,28 @@ def test_info_plot_movie_and_export_read_it(analysis, tmp_path, capsys):
     assert (tmp_path / "a.png").stat().st_size > 0 and (tmp_path / "m.mp4").stat().st_size > 0
 
 
+def test_defects_and_tracked_velocities_of_the_movie(analysis, capsys):
+    """analyze-labels also writes the defects with their defect-centred maps (no stress:
+    images have no model); the velocities follow the track ids: the last frame is the one
+    before it shifted by a pixel along x and y in one frame interval."""
+    import xarray as xr
+
+    from vertexflow.analysis.defects import cell_velocities
+
+    with xr.open_dataset(analysis.with_name("analysis_defects.nc"), engine="h5netcdf") as ds:
+        assert ds.sizes["frame"] == 3 and "defect_charge" in ds and "chi" in ds
+        assert "sigma_iso" not in ds
+        assert set(np.unique(ds["defect_charge"].values)) <= {-0.5, 0.5}
+    with open_trajectory(analysis) as traj:
+        v = cell_velocities(traj, 2)
+    known = np.isfinite(v[:, 0])
+    assert known.mean() > 0.8
+    np.testing.assert_allclose(np.median(v[known], axis=0), [1 / (P * INTERVAL)] * 2, atol=2e-3)
+    code, out, err = run_cli(capsys, "defects", analysis, "--json")
+    assert code == 0, err
+    assert len(json.loads(out)["frames"]) == 3
+
+
 def test_a_folder_of_shuffled_frames_is_tracked_by_overlap(movie, tmp_path, capsys):
     import imageio.v3 as iio
 

@@ -54,7 +54,8 @@ ORIENTATION_CONVENTION = (
 
 
 def _check_trajectory(trajectory) -> None:
-    needed = ("n_frames", "frame", "frame_times", "frame_steps", "t1_log", "model", "model_at")
+    needed = ("n_frames", "frame", "frame_times", "frame_steps", "t1_log", "model", "model_at",
+              "cell_ids", "protocol")
     # looked up on the class, so that no property (a read of the file) is evaluated
     if not all(hasattr(type(trajectory), name) or name in getattr(trajectory, "__dict__", {})
                for name in needed):
@@ -70,9 +71,10 @@ def cell_velocities(trajectory, frame: int) -> np.ndarray:
 
     Central difference ``(r_J(f+1) - r_J(f-1)) / (t_{f+1} - t_{f-1})`` over the stored
     neighbouring frames (one-sided at the first and last frame), the displacement taken
-    as the minimum image in the later frame's box.  Cells are matched by index, as a
-    simulation keeps them.  NaN where the velocity is unknown: a trajectory of one frame,
-    or neighbouring frames with another number of cells.
+    as the minimum image in the later frame's box.  Cells are matched by their track ids
+    (``trajectory.cell_ids``: the cell index in a simulation, the tracked identity in a
+    segmented movie).  NaN where the velocity is unknown: a trajectory of one frame, or
+    a cell missing from a neighbouring frame.
     """
     _check_trajectory(trajectory)
     n = trajectory.n_frames
@@ -80,17 +82,27 @@ def cell_velocities(trajectory, frame: int) -> np.ndarray:
     lo, hi = max(f - 1, 0), min(f + 1, n - 1)
     tissue = trajectory.frame(f)
     out = np.full((tissue.n_cells, 2), np.nan)
-    if lo == hi:
-        return out
-    before, after = trajectory.frame(lo), trajectory.frame(hi)
-    if before.n_cells != tissue.n_cells or after.n_cells != tissue.n_cells:
-        return out
     times = trajectory.frame_times
     span = float(times[hi] - times[lo])
-    if not span > 0:
+    if lo == hi or not span > 0:
         return out
-    return after.box.displacement(compute_geometry(before).centre,
-                                  compute_geometry(after).centre) / span
+    ids = trajectory.cell_ids(f)
+    before = _matching(ids, trajectory.cell_ids(lo))
+    after = _matching(ids, trajectory.cell_ids(hi))
+    known = (before >= 0) & (after >= 0)
+    start = compute_geometry(trajectory.frame(lo)).centre[before[known]]
+    later = trajectory.frame(hi)
+    out[known] = later.box.displacement(start, compute_geometry(later).centre[after[known]]) / span
+    return out
+
+
+def _matching(ids, other) -> np.ndarray:
+    """For every id of ``ids``, its index in ``other`` (-1 where it is missing)."""
+    order = np.argsort(other, kind="stable")
+    pos = np.clip(np.searchsorted(other[order], ids), 0, max(len(other) - 1, 0))
+    if len(other) == 0:
+        return np.full(len(ids), -1)
+    return np.where(other[order][pos] == ids, order[pos], -1)
 
 
 def defect_frame(defects: Defects, box: Box, points) -> np.ndarray:
@@ -246,7 +258,7 @@ def _frame_indices(trajectory, frames) -> list:
 def analyze_defects(trajectory, frames=None, sigma: float | None = None,
                     spacing: float | None = None, cutoff: float = DEFECT_CUTOFF,
                     window: float | None = None, map_points: int = DEFECT_MAP_POINTS,
-                    tau: float = DEFECT_T1_WINDOW, maps: bool = True, stress: bool = True,
+                    tau: float = DEFECT_T1_WINDOW, maps: bool = True, stress: bool | None = None,
                     progress: bool = False):
     """Defects of the chosen frames of a trajectory and their defect-centred averages.
 
@@ -269,9 +281,9 @@ def analyze_defects(trajectory, frames=None, sigma: float | None = None,
         Window of the T1 rate chi before each frame (default 200, supplement Sec. V).
     maps : bool
         Compute the defect-centred maps (False: only the defects).
-    stress : bool
-        Include the stress map (needs the trajectory's model; False for tissues without
-        one, e.g. segmented images).
+    stress : bool, optional
+        Include the stress map (needs the trajectory's model).  Default: yes, except for
+        a segmented movie (``vertexflow analyze-labels``), which has no model.
     progress : bool
         Show a progress bar over the frames.
 
@@ -293,6 +305,8 @@ def analyze_defects(trajectory, frames=None, sigma: float | None = None,
     _check_trajectory(trajectory)
     chosen = _frame_indices(trajectory, frames)
     tau = require_number("tau", tau, minimum=0, strict=True)
+    if stress is None:
+        stress = trajectory.protocol.get("kind") != "labels"
     shape_tensor = trajectory.model.shape_tensor
     first = trajectory.frame(chosen[0])
     length = cell_length(compute_geometry(first, shape_tensor))

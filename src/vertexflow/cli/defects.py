@@ -50,21 +50,21 @@ def add_parsers(sub) -> dict:
     return {"defects": p}
 
 
-def netcdf_path(out: str, inputs) -> str:
-    """The netCDF file ``--out`` writes: in a folder that exists, not a folder, not one
-    of ``inputs``, and a regular file if it exists (then it is replaced)."""
+def netcdf_path(out: str, inputs, option: str = "--out") -> str:
+    """The netCDF file ``option`` (``--out``) writes: in a folder that exists, not a
+    folder, not one of ``inputs``, and a regular file if it exists (then it is replaced)."""
     real = real_path(out)
     if real.is_dir():
-        raise ParameterError(f"--out {out!r} is a folder; give a file name, e.g. "
+        raise ParameterError(f"{option} {out!r} is a folder; give a file name, e.g. "
                              f"{os.path.join(out, 'defects.nc')!r}")
     if not real.parent.is_dir():
-        raise ParameterError(f"the folder {str(real.parent)!r} of --out does not exist; "
+        raise ParameterError(f"the folder {str(real.parent)!r} of {option} does not exist; "
                              "create it first")
     if any(real == real_path(p) for p in inputs):
-        raise ParameterError(f"--out {out!r} is the trajectory this command reads; choose "
+        raise ParameterError(f"{option} {out!r} is a file this command reads or writes; choose "
                              "another file, e.g. defects.nc")
     if real.exists() and not real.is_file():
-        raise ParameterError(f"--out {out!r} is not a regular file; choose another file")
+        raise ParameterError(f"{option} {out!r} is not a regular file; choose another file")
     return str(real)
 
 

@@ -69,6 +69,12 @@ def add_parsers(sub) -> dict:
     p.add_argument("--t1-window", dest="t1_window", type=float, default=None,
                    help=f"window tau of the T1 rate k_T1, in your time unit (default "
                         f"{defaults.LABELS_T1_WINDOW_FRAMES} frame intervals)")
+    p.add_argument("--defects", default=None,
+                   help="netCDF file of the topological defects and their defect-centred "
+                        "flow and T1 maps (vertexflow.analysis.analyze_defects; default: "
+                        "--out with _defects.nc for .h5)")
+    p.add_argument("--no-defects", dest="no_defects", action="store_true",
+                   help="do not look for defects")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=cmd_analyze_labels)
@@ -76,6 +82,15 @@ def add_parsers(sub) -> dict:
 
 
 def cmd_analyze_labels(args) -> int:
+    from pathlib import Path
+
+    from .defects import netcdf_path, write_netcdf
+
+    defects = None
+    if not args.no_defects:  # checked before the work
+        out = Path(args.out)
+        defects = netcdf_path(args.defects or str(out.with_name(out.stem + "_defects.nc")),
+                              [args.out, *args.frames], "--defects")
     movie = analyze_labels(args.frames, args.out, pixel_size=args.pixel_size,
                            frame_interval=args.frame_interval, border=args.border,
                            skeleton=args.skeleton, track=args.track, t1_window=args.t1_window,
@@ -85,6 +100,17 @@ def cmd_analyze_labels(args) -> int:
     print(f"wrote {args.out}: {movie.n_frames} frames, "
           f"{sum(t.n_cells for t in movie.tissues) / movie.n_frames:.0f} cells a frame, "
           f"{len(movie.t1.step)} T1 transitions  (inspect: vertexflow info {args.out})")
+    if defects:
+        from ..analysis.defects import analyze_defects
+        from ..io import open_trajectory
+
+        with open_trajectory(args.out) as traj:
+            ds = analyze_defects(traj, progress=not args.quiet)
+        write_netcdf(ds, defects)
+        counts = ", ".join(f"{int(n)} at {k:+g}" for k, n in
+                           zip(ds["charge"].values, ds["n_defects"].values))
+        print(f"wrote {defects}: defects ({counts}) with their defect-centred flow and T1 maps "
+              f"(plot: vertexflow defects {args.out} --maps maps.png)")
     return 0
 
 
