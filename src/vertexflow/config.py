@@ -152,20 +152,26 @@ def check_keys(values: dict, where: str = "") -> None:
         )
 
 
-def load_toml(path) -> dict:
-    """The key/value pairs of a TOML run file (flat, or under a ``[run]`` table)."""
+def read_toml(path, what: str, not_text: str) -> tuple[str, dict]:
+    """The text of the TOML file ``path`` and its tables; ``what`` names the file in the
+    error of an unreadable one, ``not_text`` is the error of a file that is not text."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
-        raise ParameterError(f"cannot read the config file {str(path)!r}: {exc.strerror}") from None
+        raise ParameterError(f"cannot read the {what} {str(path)!r}: {exc.strerror}") from None
     except UnicodeDecodeError:
-        raise ParameterError(f"--config {str(path)!r} is not a text file; give a TOML file of "
-                             "run parameters") from None
+        raise ParameterError(not_text) from None
     try:
-        data = tomllib.loads(text)
+        return text, tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{str(path)!r} is not valid TOML: {exc}") from None
+
+
+def load_toml(path) -> dict:
+    """The key/value pairs of a TOML run file (flat, or under a ``[run]`` table)."""
+    _, data = read_toml(path, "config file", f"--config {str(path)!r} is not a text file; give "
+                        "a TOML file of run parameters")
     if set(data) == {"run"} and isinstance(data["run"], dict):
         data = data["run"]
     return normal_keys(data, where=f" in {str(path)!r}")

@@ -57,8 +57,8 @@ def cmd_sweep(args) -> int:
     print(f"done: {report.done} of {sweep.n_points} points, {report.failed} failed "
           f"({report.ran} run now, {report.seconds:.0f} s); results in {report.path}")
     if report.failed:
-        print(f"failed points keep their error in the variable 'error'; rerun the same command "
-              f"to retry them")
+        print("failed points keep their error in the variable 'error'; rerun the same command "
+              "to retry them")
     return 0
 
 

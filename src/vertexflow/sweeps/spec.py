@@ -26,12 +26,10 @@ from __future__ import annotations
 import itertools
 import json
 import math
-import tomllib
 from dataclasses import dataclass, fields
-from pathlib import Path
 
 from .. import defaults
-from ..config import RunConfig, normal_keys
+from ..config import RunConfig, normal_keys, read_toml
 from ..errors import ParameterError, VertexflowError
 from ..validation import require_integer, require_number
 
@@ -205,15 +203,6 @@ class Sweep:
 
 def load_sweep(path) -> Sweep:
     """The :class:`Sweep` of a TOML file."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ParameterError(f"cannot read the sweep file {str(path)!r}: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise ParameterError(f"{str(path)!r} is not a text file; give a TOML sweep file") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{str(path)!r} is not valid TOML: {exc}") from None
+    text, data = read_toml(path, "sweep file", f"{str(path)!r} is not a text file; give a "
+                           "TOML sweep file")
     return Sweep.from_dict(data, text, where=f" in {str(path)!r}")
