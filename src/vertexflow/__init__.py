@@ -20,24 +20,22 @@ The package is one room per concept, imports pointing down only::
     config, runner   run parameters; runs from parameters to files
     cli/        the command line, one module per command group
 
-``vertexflow.plot``, ``vertexflow.io.export`` and their functions are imported on first
-use, so ``import vertexflow`` does not load matplotlib or meshio.
+``vertexflow.plot``, ``vertexflow.io`` (h5py), the runner (which writes files) and their
+functions, and ``__version__`` (package metadata) are imported on first use, so ``import
+vertexflow`` loads neither matplotlib, meshio nor h5py.
 """
 
 from importlib import import_module
 
-from ._version import __version__
 from .analysis import (OBSERVABLES, Observable, T1RateCounter, cell_hexatic, coordination, g6,
                        psi6, vertex_clusters)
 from .config import RunConfig
 from . import theory
 from .dynamics import ActivityRamp, Periodic, ShapeRamp, Simulation, prepare_stress_free, shape_ramp
 from .errors import MeshError, ParameterError, SimulationError, TrajectoryError, VertexflowError
-from .io import Trajectory, TrajectoryWriter, open_trajectory
 from .mesh import (SHAPE_TENSORS, Box, Tissue, cell_areas, cell_centres, cell_perimeters,
                    compute_geometry, elongation, shape_tensors)
 from .physics import VertexModel, cell_stress, forces_from_cell_stress, t1_flip, tissue_stress
-from .runner import resume_run, start_run
 from .tissues import (four_cell_cluster, four_cell_periodic, from_arrays, hexagonal, perturb,
                       rhombile, single_cell, voronoi)
 
@@ -46,6 +44,9 @@ _LAZY = {
     "plot": "vertexflow.plot", "draw_tissue": "vertexflow.plot", "plot_frame": "vertexflow.plot",
     "plot_observables": "vertexflow.plot", "write_movie": "vertexflow.plot",
     "export_trajectory": "vertexflow.io.export",
+    "io": "vertexflow.io", "Trajectory": "vertexflow.io", "TrajectoryWriter": "vertexflow.io",
+    "open_trajectory": "vertexflow.io", "start_run": "vertexflow.runner",
+    "resume_run": "vertexflow.runner", "__version__": "vertexflow._version",
 }
 
 
@@ -66,7 +67,6 @@ __all__ = [
     "compute_geometry", "SHAPE_TENSORS", "forces_from_cell_stress", "cell_stress",
     "tissue_stress", "psi6", "cell_hexatic", "coordination", "vertex_clusters", "g6",
     "T1RateCounter", "OBSERVABLES", "Observable", "t1_flip", "prepare_stress_free",
-    "start_run", "resume_run", "Trajectory", "TrajectoryWriter", "open_trajectory",
     "VertexflowError", "ParameterError", "MeshError", "SimulationError", "TrajectoryError",
-    "__version__", *_LAZY,
+    *_LAZY,
 ]

@@ -27,3 +27,16 @@ def test_the_hash_covers_every_kernel_file(tmp_path, monkeypatch):
     (tmp_path / "forces.py").write_text((tmp_path / "forces.py").read_text() + "\n# edited\n")
     assert _kernels.source_hash() != before
 
+
+
+def test_the_cache_folders_are_where_numba_puts_the_kernels(tmp_path, monkeypatch):
+    from numba.core import caching, config
+
+    from vertexflow._kernels import geometry
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path))
+    locator = caching.UserProvidedCacheLocator(geometry.geometry_kernel.py_func,
+                                               geometry.__file__)
+    assert [str(d) for d in _kernels._cache_dirs()] == [str(_kernels._HERE / "__pycache__"),
+                                                        locator.get_cache_path()]

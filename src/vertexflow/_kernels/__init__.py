@@ -27,11 +27,14 @@ _STAMP = "kernels.sha256"
 
 def _cache_dirs() -> list[Path]:
     """Where numba keeps the compiled kernels of this package: next to the sources, or
-    under ``NUMBA_CACHE_DIR`` when that is set (then mirroring the source path)."""
+    under ``NUMBA_CACHE_DIR`` when that is set, in the folder numba names
+    ``<folder>_<sha1 of the folder path>`` (``numba.core.caching``,
+    ``_CacheLocator.get_suitable_cache_subpath``)."""
     dirs = [_HERE / "__pycache__"]
     root = os.environ.get("NUMBA_CACHE_DIR")
     if root:
-        dirs.append(Path(root) / _HERE.relative_to(_HERE.anchor))
+        hashed = hashlib.sha1(str(_HERE).encode()).hexdigest()
+        dirs.append(Path(root) / f"{_HERE.name}_{hashed}")
     return dirs
 
 

@@ -65,7 +65,7 @@ def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, min_bond_le
             psi[c] = 0.0 + 0.0j
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _find(parent, i):
     """Root of ``i`` in the union-find forest ``parent`` (with path halving)."""
     while parent[i] != i:

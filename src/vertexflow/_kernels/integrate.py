@@ -50,7 +50,7 @@ def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_
     eligible = np.zeros(he_src.shape[0], dtype=np.int8)  # the T1 sweep's memo (this call only)
     for k in range(n_steps):
         bad, n_short = geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges,
-                                       box, shape_code, False, edge_vec, edge_len, edge_inv, area,
+                                       box, shape_code, np.bool_(False), edge_vec, edge_len, edge_inv, area,
                                        perimeter, q_edge, q_active, centre, t1_threshold)
         if bad >= 0:
             return k, BAD_CELL, bad, n_logged

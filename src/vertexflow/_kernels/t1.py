@@ -78,7 +78,6 @@ def can_flip(he_cell, he_next, he_prev, he_twin, h):
     return _n_sides(he_next, h) > 3 and _n_sides(he_next, t) > 3
 
 
-@njit(cache=True, inline="always", error_model="numpy")
 def _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2):
     """Midpoint ``(mx, my)`` of the edge a -> b and the unit vector ``(px, py)`` along
     which a flip places vertex a (b goes the other way): the edge turned by +90 degrees,
@@ -133,6 +132,13 @@ def _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2):
     return mx, my, px, py, ox, oz, ow, oy, oa, ob
 
 
+#: :func:`_flip_frame` inlined by numba, for the trial of every candidate (the hot path) ...
+_flip_frame_inline = njit(cache=True, inline="always", error_model="numpy")(_flip_frame)
+#: ... and called, for the flips made (rare): numba's inlining of this function costs
+#: about 2 s of compilation per call site.
+_flip_frame_call = njit(cache=True, error_model="numpy")(_flip_frame)
+
+
 @njit(cache=True, error_model="numpy")
 def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he,
               box, h, new_length):
@@ -158,7 +164,7 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     c3 = he_cell[v]
     c4 = he_cell[s]
     # geometry: rotate the edge about its midpoint, vertex a towards C1
-    mx, my, px, py = _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)[:4]
+    mx, my, px, py = _flip_frame_call(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)[:4]
     half = 0.5 * new_length
     for k in range(3):  # one inlined wrap (see _flip_frame)
         if k == 0:
@@ -511,7 +517,7 @@ def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, r
     t = he_twin[h]
     a = he_src[h]
     b = he_tgt[h]
-    _, _, px, py, x, z, w, y, ra, rb = _flip_frame(positions, he_src, he_tgt, box, a, b,
+    _, _, px, py, x, z, w, y, ra, rb = _flip_frame_inline(positions, he_src, he_tgt, box, a, b,
                                                    he_prev[h], he_next[h], he_prev[t], he_next[t])
     return _keeps_flip(rule, length, model, px, py, x, z, w, y, ra, rb,
                        (area[c1], perimeter[c1], q_edge[c1, 0], q_edge[c1, 1]),
