@@ -9,6 +9,16 @@ from numba import njit
 from .box import min_image
 
 @njit(cache=True, error_model="numpy")
+def _mid_offset(points, offsets, centre, k, c):
+    """Offset ``mid - r_c`` of the midpoint of the side leaving polygon point ``k`` of
+    cell ``c`` from the cell's vertex mean, and the side's squared length."""
+    k2 = k + 1 if k + 1 < offsets[c + 1] else offsets[c]
+    mx = 0.5 * (points[k, 0] + points[k2, 0]) - centre[c, 0]
+    my = 0.5 * (points[k, 1] + points[k2, 1]) - centre[c, 1]
+    return mx, my, (points[k2, 0] - points[k, 0]) ** 2 + (points[k2, 1] - points[k, 1]) ** 2
+
+
+@njit(cache=True, error_model="numpy")
 def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, min_bond_length, psi, n_bonds):
     """Fill ``psi`` (C,) complex128 with Psi_j and ``n_bonds`` (C,) int64 with N_j.
 
@@ -26,15 +36,9 @@ def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, min_bond_le
     """
     n_cells = offsets.shape[0] - 1
     n_half = he_twin.shape[0]
-    mid = np.zeros((n_half, 2))
-    length2 = np.zeros(n_half)
-    for c in range(n_cells):
-        for k in range(offsets[c], offsets[c + 1]):
-            k2 = k + 1 if k + 1 < offsets[c + 1] else offsets[c]
-            h = order[k]
-            mid[h, 0] = 0.5 * (points[k, 0] + points[k2, 0]) - centre[c, 0]
-            mid[h, 1] = 0.5 * (points[k, 1] + points[k2, 1]) - centre[c, 1]
-            length2[h] = (points[k2, 0] - points[k, 0]) ** 2 + (points[k2, 1] - points[k, 1]) ** 2
+    point_of = np.empty(n_half, dtype=np.int64)  # the polygon point each cell's half-edge leaves
+    for k in range(offsets[n_cells]):
+        point_of[order[k]] = k
     re = np.zeros(n_cells)
     im = np.zeros(n_cells)
     n_bonds[:] = 0
@@ -42,11 +46,15 @@ def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, min_bond_le
         t = he_twin[h]
         cj = he_cell[h]
         ck = he_cell[t]
-        if h > t or cj < 0 or ck < 0 or length2[h] < min_bond_length * min_bond_length:
+        if h > t or cj < 0 or ck < 0:
             continue
+        mhx, mhy, length2 = _mid_offset(points, offsets, centre, point_of[h], cj)
+        if length2 < min_bond_length * min_bond_length:
+            continue
+        mtx, mty, _ = _mid_offset(points, offsets, centre, point_of[t], ck)
         # the bond j -> k and its reverse k -> j have the same exp(6 i theta)
-        dx = mid[h, 0] - mid[t, 0]
-        dy = mid[h, 1] - mid[t, 1]
+        dx = mhx - mtx
+        dy = mhy - mty
         # exp(6 i theta) = (z / |z|)^6 with z = dx + i dy: no trigonometry
         inv = 1.0 / np.sqrt(dx * dx + dy * dy)
         u = complex(dx * inv, dy * inv)

@@ -34,24 +34,29 @@ def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_
             params, shape_code, dt_over_gamma, strain_step, n_steps, t1_rule, t1_threshold,
             t1_new_length,
             edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre,
-            area_stress, tension, forces,
             log_edge, log_cells, log_xy, log_step, n_logged, first_step):
     """Advance ``n_steps`` steps in place.  Returns ``(steps_done, status, cell, n_logged)``.
 
     ``status`` is ``OK``, ``BAD_CELL`` (``cell`` is the offending cell; the positions are
     those at the start of the failing step) or ``LOG_FULL``.  Flips are appended to the
-    log arrays from index ``n_logged`` with their global step ``first_step + k``.
-    ``forces`` holds the forces of the last completed step.  A nonzero ``strain_step``
-    shears the box continuously: after every step the Lees-Edwards strain ``box[2]``
-    grows by it and every vertex moves affinely, ``x += strain_step * y``.
+    log arrays from index ``n_logged`` with their global step ``first_step + k``.  The
+    per-cell stresses and the forces are work arrays of this call (a run holds no memory
+    for them while it measures observables).  A nonzero ``strain_step`` shears the box
+    continuously: after every step the Lees-Edwards strain ``box[2]`` grows by it and
+    every vertex moves affinely, ``x += strain_step * y``.
     """
     capacity = log_edge.shape[0]
     n_verts = positions.shape[0]
     eligible = np.zeros(he_src.shape[0], dtype=np.int8)  # the T1 sweep's memo (this call only)
+    area_stress = np.empty((cell_he.shape[0], 3))
+    tension = np.empty(cell_he.shape[0])
+    forces = np.empty((n_verts, 2))
     for k in range(n_steps):
+        # np.bool_: a literal False would compile a second specialisation of the kernel
         bad, n_short = geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges,
-                                       box, shape_code, np.bool_(False), edge_vec, edge_len, edge_inv, area,
-                                       perimeter, q_edge, q_active, centre, t1_threshold)
+                                       box, shape_code, np.bool_(False), edge_vec, edge_len,
+                                       edge_inv, area, perimeter, q_edge, q_active, centre,
+                                       t1_threshold)
         if bad >= 0:
             return k, BAD_CELL, bad, n_logged
         if n_short > 0:

@@ -112,9 +112,6 @@ class Simulation:
         self.t1 = t1_counter or T1RateCounter(tissue.n_cells, window=self.t1_window,
                                               t_start=self.step * self.dt)
         self._geom = Geometry.empty(tissue.n_half_edges, tissue.n_cells)
-        self._area_stress = np.zeros((tissue.n_cells, 3))
-        self._tension = np.zeros(tissue.n_cells)
-        self._forces = np.zeros((tissue.n_verts, 2))
         self._log_edge = np.zeros(LOG_CAPACITY, dtype=np.int64)
         self._log_cells = np.zeros((LOG_CAPACITY, 4), dtype=np.int64)
         self._log_xy = np.zeros((LOG_CAPACITY, 2))
@@ -222,9 +219,8 @@ class Simulation:
                     t.cell_he, t.edges, box, self.model.vector, self.model.shape_code,
                     self.dt / self.gamma, strain_step, stop - self.step, self._t1_code,
                     self.t1_threshold, self.t1_new_length, g.edge_vec, g.edge_len, g.edge_inv,
-                    g.area, g.perimeter, g.q_edge, g.q_active, g.centre, self._area_stress,
-                    self._tension, self._forces, self._log_edge, self._log_cells, self._log_xy,
-                    self._log_step, 0, self.step)
+                    g.area, g.perimeter, g.q_edge, g.q_active, g.centre, self._log_edge,
+                    self._log_cells, self._log_xy, self._log_step, 0, self.step)
                 failed_at = self.step + done
                 self.step += done
                 if strain_step:

@@ -295,17 +295,16 @@ class Tissue:
         if np.any(sides < 3):
             bad = int(np.flatnonzero(sides < 3)[0])
             raise MeshError(f"cell {bad} has {sides[bad]} sides; a cell needs at least 3")
-        vec = self.box.displacement(self.positions[self.he_src], self.positions[self.he_tgt])
+        geom = compute_geometry(self)  # edge lengths are those of the minimum images
         if self.box.periodic:
             half = 0.5 * min(self.box.Lx, self.box.Ly)
-            length = np.hypot(vec[:, 0], vec[:, 1])
-            if np.any(length >= half):
-                bad = int(np.argmax(length))
+            if np.any(geom.edge_len >= half):
+                bad = int(np.argmax(geom.edge_len))
                 raise MeshError(
-                    f"half-edge {bad} has length {length[bad]:.4g} >= half the box ({half:.4g}); "
-                    "minimum images are ambiguous: use a larger box (more cells)"
+                    f"half-edge {bad} has length {geom.edge_len[bad]:.4g} >= half the box "
+                    f"({half:.4g}); minimum images are ambiguous: use a larger box (more cells)"
                 )
-        areas = compute_geometry(self).area
+        areas = geom.area
         if np.any(~(areas > 0)):
             bad = int(np.flatnonzero(~(areas > 0))[0])
             raise MeshError(
