@@ -57,7 +57,7 @@ import numpy as np  # noqa: E402
 from numba import njit  # noqa: E402
 
 import vertexflow as vf  # noqa: E402
-from vertexflow.defaults import frame_every_for  # noqa: E402
+from vertexflow.defaults import PARALLEL_MIN_CELLS, frame_every_for  # noqa: E402
 from vertexflow.dynamics import Simulation, prepare_stress_free  # noqa: E402
 
 #: Tilings of the 1000-cell tissue that give the larger sizes.
@@ -180,7 +180,7 @@ def _timed(fn) -> float:
 def measure_point(n: int, beta: float, args) -> dict:
     """Step and yardstick of one (N, beta), interleaved ``args.repeats`` times."""
     tissue, model = warmed(n, beta, args.warmup, args.states)
-    sim = Simulation(tissue, model)
+    sim = Simulation(tissue, model, threads=1)
     sim.run(200)  # compile (or load the cache); leaves any transient of a tiling
     ref = vf.hexagonal(n, seed=1)
     ref_forces = np.zeros_like(ref.positions)
@@ -192,7 +192,6 @@ def measure_point(n: int, beta: float, args) -> dict:
 
     yard(1)
     steps = max(100, int(round(2e5 / n / 100)) * 100)
-    numba.set_num_threads(1)
     flips0, steps0 = sim.t1.n_total, sim.step
     best_step = best_yard = np.inf
     for _ in range(args.repeats):
@@ -202,11 +201,15 @@ def measure_point(n: int, beta: float, args) -> dict:
            "flips": (sim.t1.n_total - flips0) / (sim.step - steps0), "short": n_short(tissue)}
     if n == 1000:
         row["writer"] = time_with_writer(sim, steps, args.repeats) / best_yard
-    if n >= 10_000 and numba.config.NUMBA_NUM_THREADS >= 2:
-        numba.set_num_threads(2)
-        two = min(_timed(lambda: sim.run(steps)) / steps for _ in range(args.repeats))
-        numba.set_num_threads(1)
-        row["threads"] = best_step / two
+    if n >= PARALLEL_MIN_CELLS and numba.config.NUMBA_NUM_THREADS >= 2:
+        one = two = np.inf
+        for _ in range(args.repeats):  # interleaved, as the yardstick
+            sim.threads = 1
+            one = min(one, _timed(lambda: sim.run(steps)) / steps)
+            sim.threads = 2
+            two = min(two, _timed(lambda: sim.run(steps)) / steps)
+        sim.threads = 1
+        row["threads"] = one / two
     return row
 
 
@@ -225,13 +228,20 @@ def time_with_writer(sim: Simulation, steps: int, repeats: int) -> float:
 
 STARTUP = """
 import time
-t = time.perf_counter()
+t, c = time.perf_counter(), time.process_time()
 import vertexflow as vf
 tissue = vf.hexagonal(100, seed=1)
 model = vf.VertexModel(beta=0.3)
 vf.prepare_stress_free(tissue, model)
 vf.Simulation(tissue, model).run(100)
-print(time.perf_counter() - t)
+print(time.perf_counter() - t, time.process_time() - c)
+"""
+
+IMPORT = """
+import time
+t, c = time.perf_counter(), time.process_time()
+import {module}
+print(time.perf_counter() - t, time.process_time() - c)
 """
 
 MEMORY = """
@@ -256,14 +266,21 @@ def run_python(code: str, env: dict | None = None) -> str:
                           text=True, env={**os.environ, **(env or {})}).stdout
 
 
+def _best(code: str, repeats: int, env: dict | None = None) -> tuple[float, float]:
+    """Least wall-clock and CPU seconds of ``code`` (which prints both) over fresh
+    interpreters.  CPU time is the steadier measure on a shared machine."""
+    runs = [tuple(map(float, run_python(code, env).split())) for _ in range(repeats)]
+    return min(r[0] for r in runs), min(r[1] for r in runs)
+
+
 def startup() -> dict:
-    imports = min(float(run_python("import time; t = time.perf_counter(); import vertexflow; "
-                                   "print(time.perf_counter() - t)")) for _ in range(3))
+    out = {"numba": _best(IMPORT.format(module="numba"), 5),
+           "import": _best(IMPORT.format(module="vertexflow"), 5)}
     with tempfile.TemporaryDirectory() as cache:
         env = {"NUMBA_CACHE_DIR": cache}
-        cold = float(run_python(STARTUP, env))
-        warm = min(float(run_python(STARTUP, env)) for _ in range(2))
-    return {"import": imports, "cold": cold, "warm": warm}
+        out["cold"] = _best(STARTUP, 1, env)
+        out["warm"] = _best(STARTUP, 3, env)
+    return out
 
 
 def memory(n: int = 100_000) -> dict:
@@ -308,8 +325,11 @@ def main() -> None:
           "trajectory writer / yardstick; 2 thr = speed-up on 2 threads")
     if not args.no_startup:
         s = startup()
-        print(f"import vertexflow {s['import']:.2f} s; cold start {s['cold']:.1f} s; "
-              f"warm start {s['warm']:.2f} s (import, 100 cells prepared, 100 steps)", flush=True)
+        print("start-up, wall (CPU) seconds, best of fresh interpreters: "
+              f"import numba {s['numba'][0]:.2f} ({s['numba'][1]:.2f}); import vertexflow "
+              f"{s['import'][0]:.2f} ({s['import'][1]:.2f}); cold start {s['cold'][0]:.1f} "
+              f"({s['cold'][1]:.1f}); warm start {s['warm'][0]:.2f} ({s['warm'][1]:.2f}) "
+              "(start: import, 100 cells prepared, 100 steps)", flush=True)
         m = memory()
         print(f"memory at N = {m['n']}: {m['built']:.0f} B/cell to build, peak {m['run']:.0f} "
               "B/cell during 200 steps (above the interpreter with vertexflow loaded)")

@@ -77,3 +77,12 @@ def frame_every_for(record_every: int) -> int:
     """The default frame interval: the smallest multiple of ``record_every`` that is at
     least :data:`FRAME_STEPS` (1000 for the default record interval of 100)."""
     return -(-FRAME_STEPS // record_every) * record_every
+
+# Threads of one run
+#: Tissues of at least this many cells step on several threads
+#: (:mod:`vertexflow._kernels.parallel`); smaller ones stay on one, since sweeps
+#: parallelise over their points.
+PARALLEL_MIN_CELLS = 10_000
+#: Threads of a run of a large tissue; 0: all of numba's (``NUMBA_NUM_THREADS``, by
+#: default the number of cores).
+THREADS = 0

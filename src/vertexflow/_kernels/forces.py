@@ -14,15 +14,34 @@ K_A, A0, K_P, P0, BETA = range(5)
 
 
 @njit(cache=True, error_model="numpy")
+def cell_coefficients(area, perimeter, q_active, params, area_stress, tension, c):
+    """Fill row ``c`` of the outputs of :func:`model_cell_coefficients`."""
+    pressure = params[K_A] * (area[c] - params[A0])
+    area_stress[c, 0] = pressure - params[BETA] * q_active[c, 0]
+    area_stress[c, 1] = -params[BETA] * q_active[c, 1]
+    area_stress[c, 2] = pressure + params[BETA] * q_active[c, 0]
+    tension[c] = params[K_P] * (perimeter[c] - params[P0])
+
+
+@njit(cache=True, error_model="numpy")
 def model_cell_coefficients(area, perimeter, q_active, params, area_stress, tension):
     """Fill ``area_stress`` (C, 3) = (xx, xy, yy) of ``K_A (A - A0) I - beta Q`` and
     ``tension`` (C,) = ``K_P (P - P0)`` for the parameter vector ``params``."""
     for c in range(area.shape[0]):
-        pressure = params[K_A] * (area[c] - params[A0])
-        area_stress[c, 0] = pressure - params[BETA] * q_active[c, 0]
-        area_stress[c, 1] = -params[BETA] * q_active[c, 1]
-        area_stress[c, 2] = pressure + params[BETA] * q_active[c, 0]
-        tension[c] = params[K_P] * (perimeter[c] - params[P0])
+        cell_coefficients(area, perimeter, q_active, params, area_stress, tension, c)
+
+
+@njit(cache=True, error_model="numpy")
+def edge_force(sxx, sxy, syy, tt, ex, ey, inv):
+    """The force of one edge on its ends, as ``(ax, ay, tx, ty)``: the source vertex gets
+    ``(ax + tx, ay + ty)``, the target ``(ax - tx, ay - ty)`` (the rule of
+    :func:`distribute_forces`).  ``(sxx, sxy, syy)`` is ``Sigma_1 - Sigma_2``, ``tt`` is
+    ``T_1 + T_2`` and ``(ex, ey)``, ``inv`` the edge vector and its inverse length.
+    Scalars only, so that LLVM inlines it."""
+    # -(Sigma_1 - Sigma_2) . perp(e)/2 with perp(e) = (ey, -ex)
+    ax = -0.5 * (sxx * ey - sxy * ex)
+    ay = -0.5 * (sxy * ey - syy * ex)
+    return ax, ay, tt * ex * inv, tt * ey * inv
 
 
 @njit(cache=True, error_model="numpy")
@@ -62,14 +81,7 @@ def distribute_forces(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_in
             sxy -= area_stress[u2, 1]
             syy -= area_stress[u2, 2]
             tt += tension[u2]
-        ex = edge_vec[h, 0]
-        ey = edge_vec[h, 1]
-        inv = edge_inv[h]
-        # -(Sigma_1 - Sigma_2) . perp(e)/2 with perp(e) = (ey, -ex)
-        ax = -0.5 * (sxx * ey - sxy * ex)
-        ay = -0.5 * (sxy * ey - syy * ex)
-        tx = tt * ex * inv
-        ty = tt * ey * inv
+        ax, ay, tx, ty = edge_force(sxx, sxy, syy, tt, edge_vec[h, 0], edge_vec[h, 1], edge_inv[h])
         i = uint64(he_src[h])
         j = uint64(he_tgt[h])
         forces[i, 0] += ax + tx

@@ -8,10 +8,11 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import numba
 import numpy as np
 
 from .. import defaults
-from .._kernels import integrate
+from .._kernels import integrate, parallel
 from .._progress import progress_bar
 from ..analysis import State, T1RateCounter, measure
 from ..analysis.observables import Observables
@@ -63,6 +64,11 @@ class Simulation:
         Step number of the initial state (for resumed runs).
     t1_counter : T1RateCounter or None
         Restored T1 history of a resumed run.
+    threads : int
+        Threads of a tissue of at least ``PARALLEL_MIN_CELLS`` cells (0: all of numba's);
+        smaller tissues always step on one.  The trajectory of a large tissue is the same
+        bit for bit for any number of threads (:mod:`vertexflow._kernels.parallel`), and
+        differs from the one-thread kernel of small tissues by round-off only.
 
     Defaults are those of :mod:`vertexflow.defaults`.
     """
@@ -72,7 +78,7 @@ class Simulation:
                  t1_rule: str = defaults.DEFAULT_T1_RULE, t1_new_length: float | None = None,
                  record_every: int = defaults.RECORD_EVERY, t1_window: float = defaults.T1_WINDOW,
                  z_threshold: float = defaults.Z_THRESHOLD, step: int = 0,
-                 t1_counter: T1RateCounter | None = None):
+                 t1_counter: T1RateCounter | None = None, threads: int = defaults.THREADS):
         if not isinstance(model, VertexModel):
             raise ParameterError(f"model = {model!r}; expected a vertexflow.VertexModel")
         self.dt = require_number("dt", dt, minimum=0, strict=True)
@@ -105,6 +111,13 @@ class Simulation:
         self.record_every = require_integer("record_every", record_every, 1)
         self.t1_window = require_number("t1_window", t1_window, minimum=0, strict=True)
         self.z_threshold = require_number("z_threshold", z_threshold, minimum=0, strict=True)
+        self.threads = require_integer("threads", threads, 0)
+        if self.threads > numba.config.NUMBA_NUM_THREADS:
+            raise ParameterError(
+                f"threads = {threads} but numba has {numba.config.NUMBA_NUM_THREADS}; use at "
+                "most that many, or set NUMBA_NUM_THREADS before starting Python")
+        self._advance = (parallel.advance_parallel if tissue.n_cells >= defaults.PARALLEL_MIN_CELLS
+                         else integrate.advance)
         tissue.validate()
         self.tissue = tissue
         self.model = model
@@ -203,6 +216,8 @@ class Simulation:
             if missing or not writers:
                 last = self._record(missing, T1Records.empty())
         pending = []  # flips since the last record, written with the next one
+        threads_before = numba.get_num_threads()
+        numba.set_num_threads(self.threads or numba.config.NUMBA_NUM_THREADS)
         bar = progress_bar(int(n_steps), bool(progress), unit="step",
                            desc=progress if isinstance(progress, str) else "simulating")
         try:
@@ -214,7 +229,7 @@ class Simulation:
                               *(u.trigger.next_step(self.step + 1) for u in updaters))
                 stop = min(natural, self.step + max(1, CHUNK_VERTEX_STEPS // t.n_verts))
                 g = self._geom
-                done, status, cell, n_logged = integrate.advance(
+                done, status, cell, n_logged = self._advance(
                     t.positions, t.he_src, t.he_tgt, t.he_cell, t.he_next, t.he_prev, t.he_twin,
                     t.cell_he, t.edges, box, self.model.vector, self.model.shape_code,
                     self.dt / self.gamma, strain_step, stop - self.step, self._t1_code,
@@ -241,6 +256,7 @@ class Simulation:
                 last = self._record([w for w in writers if not w.has_step(self.step)],
                                     T1Records.join(pending))
         finally:
+            numba.set_num_threads(threads_before)
             bar.close()
         return last
 

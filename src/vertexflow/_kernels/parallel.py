@@ -1,0 +1,180 @@
+"""The time step of large tissues on several threads (numba ``prange``).
+
+:func:`advance_parallel` is :func:`vertexflow._kernels.integrate.advance` with the
+per-edge, per-cell and per-vertex passes spread over threads; the T1 sweep stays serial.
+Every pass writes each output from one thread only and sums nothing across threads:
+
+* edge vectors: one edge (and its twin) per iteration; the count of short edges is an
+  integer reduction, exact in any order;
+* cell shapes and the per-cell stress coefficients: one cell per iteration; the first bad
+  cell is a ``min`` reduction, exact in any order;
+* forces are *gathered*: every vertex sums the forces of the edges around it, in the
+  order of its outgoing half-edges starting from the smallest index (a canonical order
+  that depends on the mesh only; recomputed after every sweep that flips), instead of every edge adding to its two ends
+  (:func:`~vertexflow._kernels.forces.distribute_forces`, a scatter that would race).
+
+So the result is the same bit for bit for any number of threads, and a resumed run
+repeats an uninterrupted one.  It differs from the serial scatter only by the order of
+the three terms summed per vertex (round-off, about 1e-16 relative).  The kernels are
+compiled on first use only, so runs of small tissues never pay for their compilation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange, uint64
+
+from .forces import cell_coefficients, edge_force
+from .geometry import _edge_shape, _inertia_q, update_edge
+
+# numba inlines these into the parallel loops (LLVM does not inline calls there, and a
+# call per edge or cell passing arrays costs more than the work)
+_update_edge = njit(cache=True, inline="always", error_model="numpy")(update_edge.py_func)
+_edge_shape_inline = njit(cache=True, inline="always", error_model="numpy")(_edge_shape.py_func)
+_cell_coefficients = njit(cache=True, inline="always",
+                          error_model="numpy")(cell_coefficients.py_func)
+from .integrate import BAD_CELL, LOG_FULL, OK, t1_step
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges, box,
+                      shape_code, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
+                      q_active, centre, short):
+    """:func:`~vertexflow._kernels.geometry.geometry_kernel` without centres, on threads.
+    Returns ``(bad, n_short)``."""
+    n_short = 0
+    for k in prange(edges.shape[0]):
+        if _update_edge(positions, he_src, he_tgt, he_twin, uint64(edges[k]), box, edge_vec,
+                       edge_len, edge_inv) < short:
+            n_short += 1
+    n_cells = cell_he.shape[0]
+    bad = n_cells
+    for c in prange(n_cells):
+        if not _edge_shape_inline(he_next, cell_he, edge_vec, edge_len, edge_inv, area,
+                                  perimeter, q_edge, uint64(c)):
+            bad = min(bad, c)
+    if shape_code == 0:
+        for c in prange(n_cells):
+            q_active[c, 0] = q_edge[c, 0]
+            q_active[c, 1] = q_edge[c, 1]
+    else:
+        for c in prange(n_cells):
+            q_active[c, 0], q_active[c, 1] = _inertia_q(edge_vec, he_next, uint64(cell_he[c]),
+                                                        shape_code, area[c])
+    return (bad if bad < n_cells else -1), n_short
+
+
+@njit(cache=True, error_model="numpy")
+def outgoing_half_edges(he_src, vert_he):
+    """Fill ``vert_he`` (V,) with the smallest half-edge leaving every vertex."""
+    for h in range(he_src.shape[0] - 1, -1, -1):
+        vert_he[he_src[h]] = h
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def forces_parallel(he_cell, he_prev, he_twin, edges, edge_vec, edge_inv, area, perimeter,
+                    q_active, params, vert_he, area_stress, tension, pull, forces):
+    """Per-cell coefficients, the force of every edge on its two ends, then the force on
+    every vertex gathered from its edges.
+
+    ``pull`` (H, 2) is a work array: ``pull[g]`` is the force of the edge of g on the
+    source of g, evaluated as the scatter does (on the edge's half-edge in ``edges``, by
+    :func:`~vertexflow._kernels.forces.edge_force`), so each term has the scatter's bits.
+    Around vertex i the outgoing half-edges are ``g, twin[prev[g]], ...``; the sum starts
+    at the smallest of them, ``vert_he[i]`` (:func:`outgoing_half_edges`).
+    """
+    for c in prange(area.shape[0]):
+        _cell_coefficients(area, perimeter, q_active, params, area_stress, tension, c)
+    for k in prange(edges.shape[0]):
+        h = uint64(edges[k])
+        t = uint64(he_twin[h])
+        # the load of the scatter: Sigma_1 - Sigma_2 and T_1 + T_2 (a missing cell: zero)
+        c1 = he_cell[h]
+        c2 = he_cell[t]
+        sxx = 0.0
+        sxy = 0.0
+        syy = 0.0
+        tt = 0.0
+        if c1 >= 0:
+            sxx = area_stress[c1, 0]
+            sxy = area_stress[c1, 1]
+            syy = area_stress[c1, 2]
+            tt = tension[c1]
+        if c2 >= 0:
+            sxx -= area_stress[c2, 0]
+            sxy -= area_stress[c2, 1]
+            syy -= area_stress[c2, 2]
+            tt += tension[c2]
+        ax, ay, tx, ty = edge_force(sxx, sxy, syy, tt, edge_vec[h, 0], edge_vec[h, 1], edge_inv[h])
+        pull[h, 0] = ax + tx
+        pull[h, 1] = ay + ty
+        pull[t, 0] = ax - tx
+        pull[t, 1] = ay - ty
+    for i in prange(forces.shape[0]):
+        g0 = vert_he[i]
+        fx = 0.0
+        fy = 0.0
+        g = g0
+        while True:
+            fx += pull[g, 0]
+            fy += pull[g, 1]
+            g = he_twin[he_prev[g]]
+            if g == g0:
+                break
+        forces[i, 0] = fx
+        forces[i, 1] = fy
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def euler_parallel(positions, forces, dt_over_gamma, strain_step):
+    """``r += (dt/gamma) F``, then the affine shear ``x += strain_step * y``."""
+    for i in prange(positions.shape[0]):
+        positions[i, 0] += dt_over_gamma * forces[i, 0]
+        positions[i, 1] += dt_over_gamma * forces[i, 1]
+        if strain_step != 0.0:
+            positions[i, 0] += strain_step * positions[i, 1]
+
+
+@njit(cache=True, error_model="numpy")
+def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he,
+                     edges, box, params, shape_code, dt_over_gamma, strain_step, n_steps,
+                     t1_rule, t1_threshold, t1_new_length, edge_vec, edge_len, edge_inv, area,
+                     perimeter, q_edge, q_active, centre, log_edge, log_cells, log_xy, log_step,
+                     n_logged, first_step):
+    """:func:`~vertexflow._kernels.integrate.advance` (same arguments, same returns) with
+    the passes of this module; the thread count is numba's (``numba.set_num_threads``)."""
+    capacity = log_edge.shape[0]
+    n_verts = positions.shape[0]
+    eligible = np.zeros(he_src.shape[0], dtype=np.int8)
+    area_stress = np.empty((cell_he.shape[0], 3))
+    tension = np.empty(cell_he.shape[0])
+    forces = np.empty((n_verts, 2))
+    vert_he = np.empty(n_verts, dtype=np.int64)
+    pull = np.empty((he_src.shape[0], 2))
+    outgoing_half_edges(he_src, vert_he)
+    for k in range(n_steps):
+        bad, n_short = geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he,
+                                         edges, box, shape_code, edge_vec, edge_len, edge_inv,
+                                         area, perimeter, q_edge, q_active, centre, t1_threshold)
+        if bad >= 0:
+            return k, BAD_CELL, bad, n_logged
+        if n_short > 0:
+            n_before = n_logged
+            n_logged, bad = t1_step(positions, he_src, he_tgt, he_cell, he_next, he_prev,
+                                    he_twin, cell_he, edges, eligible, box, t1_rule,
+                                    t1_threshold, t1_new_length, params, shape_code, edge_vec,
+                                    edge_len, edge_inv, area, perimeter, q_edge, q_active,
+                                    centre, log_edge, log_cells, log_xy, log_step, n_logged,
+                                    first_step + k)
+            if n_logged > n_before:  # flips change which half-edges leave their vertices
+                outgoing_half_edges(he_src, vert_he)
+            if bad >= 0:
+                return k, BAD_CELL, bad, n_logged
+        forces_parallel(he_cell, he_prev, he_twin, edges, edge_vec, edge_inv, area, perimeter,
+                        q_active, params, vert_he, area_stress, tension, pull, forces)
+        euler_parallel(positions, forces, dt_over_gamma, strain_step)
+        if strain_step != 0.0:
+            box[2] += strain_step
+        if 2 * n_logged >= capacity:
+            return k + 1, LOG_FULL, -1, n_logged
+    return n_steps, OK, -1, n_logged

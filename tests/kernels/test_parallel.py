@@ -1,0 +1,99 @@
+"""The multi-threaded time step of large tissues (vertexflow._kernels.parallel): the same
+forces as the serial kernel and the NumPy reference, and trajectories independent of the
+thread count, of chunking and of resuming."""
+
+import numba
+import numpy as np
+import pytest
+import reference as ref
+
+import vertexflow as vf
+from vertexflow import defaults
+from vertexflow._kernels import forces as serial
+from vertexflow._kernels import integrate, parallel
+
+TWO_THREADS = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2,
+                                 reason="numba has a single thread")
+
+
+@pytest.fixture
+def small_parallel(monkeypatch):
+    """Tissues of 100 cells or more take the parallel kernels (small, so the test is fast)."""
+    monkeypatch.setattr(defaults, "PARALLEL_MIN_CELLS", 100)
+
+
+def _gathered_forces(tissue, model):
+    g = vf.compute_geometry(tissue, model.shape_tensor)
+    area_stress, tension = np.empty((tissue.n_cells, 3)), np.empty(tissue.n_cells)
+    vert_he = np.empty(tissue.n_verts, dtype=np.int64)
+    parallel.outgoing_half_edges(tissue.he_src, vert_he)
+    out, pull = np.empty((tissue.n_verts, 2)), np.empty((tissue.n_half_edges, 2))
+    parallel.forces_parallel(tissue.he_cell, tissue.he_prev, tissue.he_twin, tissue.edges,
+                             g.edge_vec, g.edge_inv, g.area, g.perimeter, g.q_active,
+                             model.vector, vert_he, area_stress, tension, pull, out)
+    return out
+
+
+@pytest.mark.parametrize("shape", ["edge", "area_inertia"])
+def test_gathered_forces_are_the_scattered_ones_and_the_reference(shape):
+    tissue = vf.voronoi(60, seed=3)
+    tissue = ref.sheared(tissue, 0.3)
+    model = vf.VertexModel(beta=0.4, P0=3.7, shape_tensor=shape)
+    gathered = _gathered_forces(tissue, model)
+    scale = np.abs(gathered).max()
+    # the same three terms per vertex summed in another order: round-off only
+    np.testing.assert_allclose(gathered, model.forces(tissue), rtol=0, atol=1e-15 * scale)
+    np.testing.assert_allclose(gathered, ref.forces(tissue, model), rtol=0, atol=1e-12 * scale)
+
+
+def test_gathered_forces_on_a_free_sheet():
+    tissue = ref.free_square_sheet(3, noise=0.05, seed=2)
+    model = vf.VertexModel(beta=0.2)
+    np.testing.assert_allclose(_gathered_forces(tissue, model), ref.forces(tissue, model),
+                               rtol=0, atol=1e-12)
+
+
+def _fluid(seed=4):
+    tissue = vf.voronoi(150, seed=seed)
+    model = vf.VertexModel(beta=0.45)
+    return tissue, model
+
+
+def test_only_large_tissues_take_the_parallel_kernels(small_parallel):
+    tissue, model = _fluid()
+    assert vf.Simulation(tissue, model)._advance is parallel.advance_parallel
+    assert vf.Simulation(vf.voronoi(50, seed=1), model)._advance is integrate.advance
+
+
+@TWO_THREADS
+def test_trajectories_do_not_depend_on_the_thread_count_or_on_chunks(small_parallel):
+    tissue, model = _fluid()
+    runs = []
+    for threads, chunks in ((1, [400]), (2, [400]), (2, [200, 200])):  # records every 100
+        t = tissue.copy()
+        sim = vf.Simulation(t, model, threads=threads)
+        for n in chunks:
+            sim.run(n)
+        runs.append((t.positions, t.he_next, sim.t1.n_total))
+    assert runs[0][2] > 0, "no flip: the test checks nothing of the T1 path"
+    for k, other in enumerate(runs[1:], 1):
+        assert np.array_equal(runs[0][0], other[0]), k
+        assert np.array_equal(runs[0][1], other[1]) and runs[0][2] == other[2], k
+
+
+def test_parallel_and_serial_kernels_agree_to_round_off(small_parallel):
+    tissue, model = _fluid(seed=5)
+    a, b = tissue.copy(), tissue.copy()
+    vf.Simulation(a, model, threads=1).run(20)
+    sim = vf.Simulation(b, model)
+    sim._advance = integrate.advance
+    sim.run(20)
+    np.testing.assert_allclose(a.positions, b.positions, rtol=0, atol=1e-12)
+
+
+def test_the_thread_count_is_checked():
+    tissue, model = _fluid()
+    with pytest.raises(vf.ParameterError, match="threads = .* numba has"):
+        vf.Simulation(tissue, model, threads=numba.config.NUMBA_NUM_THREADS + 1)
+    with pytest.raises(vf.ParameterError, match="threads"):
+        vf.Simulation(tissue, model, threads=-1)
