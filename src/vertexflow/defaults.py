@@ -86,3 +86,8 @@ PARALLEL_MIN_CELLS = 10_000
 #: Threads of a run of a large tissue; 0: all of numba's (``NUMBA_NUM_THREADS``, by
 #: default the number of cores).
 THREADS = 0
+#: Tissues of at least this many cells have their half-edges and vertices renumbered
+#: into cell order (:mod:`vertexflow._kernels.order`) at every record step that is a
+#: multiple of RENUMBER_EVERY (and at the start of a run at such a step).
+RENUMBER_MIN_CELLS = 10_000
+RENUMBER_EVERY = 10_000

@@ -176,8 +176,10 @@ class Simulation:
         order; (2) geometry at r(s), stopping with :class:`SimulationError` on an
         inverted or NaN cell; (3) T1 sweep, flips logged with step s and time s dt;
         (4) forces; (5) explicit Euler; step += 1; (6) if ``step % record_every == 0``,
-        the observables are measured (:meth:`measure`) and passed with the T1 flips
-        since the previous record to every writer's ``record``.  On a blow-up the
+        a tissue of at least ``RENUMBER_MIN_CELLS`` cells is renumbered if the step is a
+        multiple of ``RENUMBER_EVERY`` (:meth:`Tissue.renumber`; also before the first
+        step), then the observables are measured (:meth:`measure`) and passed with the
+        T1 flips since the previous record to every writer's ``record``.  On a blow-up the
         pending flips go to every writer's ``record_t1`` before :class:`SimulationError`
         is raised.  A run that ends between record steps records its final state too
         (step ``n_steps`` after the start), so that it is never lost.
@@ -194,6 +196,8 @@ class Simulation:
             if isinstance(given, kind):
                 raise ParameterError(f"{name} takes a list; pass {name}=[{given!r}]")
         writers, updaters = tuple(writers), tuple(updaters)
+        if self.step % self.record_every == 0:
+            self._renumber()  # before writers attach: they see the renumbered tissue
         for writer in writers:
             if not isinstance(writer, Writer):
                 raise ParameterError(f"writers holds {writer!r}; expected Writer objects "
@@ -250,6 +254,7 @@ class Simulation:
                         writer.record_t1(flips)
                     raise self._blow_up(failed_at, cell)
                 if self.step % self.record_every == 0:
+                    self._renumber()
                     last = self._record(writers, T1Records.join(pending))
                     pending = []
             if last is None or last["step"] != self.step:  # a run ending between records
@@ -259,6 +264,14 @@ class Simulation:
             numba.set_num_threads(threads_before)
             bar.close()
         return last
+
+    def _renumber(self) -> None:
+        """Keep a large tissue's memory order coherent (see ``Tissue.renumber``): at the
+        record steps that are multiples of ``RENUMBER_EVERY``, so that a resumed run
+        renumbers where the uninterrupted one did."""
+        if (self.tissue.n_cells >= defaults.RENUMBER_MIN_CELLS
+                and self.step % defaults.RENUMBER_EVERY == 0):
+            self.tissue.renumber()
 
     def _drain(self, n: int) -> T1Records:
         if n == 0:

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._kernels.order import renumber_kernel
 from ..errors import MeshError
 from .box import Box
 from .geometry import cell_polygons, compute_geometry
@@ -169,6 +170,17 @@ class Tissue:
         (the stored form; ``prev`` and ``cell_he`` follow from it)."""
         return np.stack([self.he_src, self.he_tgt, self.he_cell, self.he_next,
                          self.he_twin], axis=1).astype(np.int32)
+
+    def renumber(self) -> bool:
+        """Renumber half-edges and vertices in place into cell order (cells keep their
+        numbers; :mod:`vertexflow._kernels.order`), as T1 flips scatter them; return
+        whether anything moved.  Renumbering twice changes nothing."""
+        self.check_arrays()
+        moved = renumber_kernel(self.positions, self.he_src, self.he_tgt, self.he_cell,
+                                self.he_next, self.he_prev, self.he_twin, self.cell_he)
+        if moved:
+            self.__dict__.pop("_edges", None)
+        return bool(moved)
 
     def copy(self) -> "Tissue":
         """A deep copy (arrays copied, the immutable box shared)."""

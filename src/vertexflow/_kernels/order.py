@@ -1,0 +1,76 @@
+"""Renumbering of half-edges and vertices into a memory order that follows the cells.
+
+T1 flips move half-edges between cells and leave a cell's half-edges and vertices spread
+over the arrays; at 10^5 cells, where the arrays no longer fit in the caches, the time
+step then waits on memory.  :func:`renumber_kernel` restores the order in which
+:meth:`~vertexflow.mesh.Tissue.from_polygons` builds a tissue: the half-edges of cell 0
+in boundary order, then those of cell 1, ..., then the boundary half-edges of a free
+sheet, and the vertices in the order in which they first leave a half-edge.  Cells keep
+their numbers (so T1 logs, T1 rates and anything else that names cells stay valid); the
+builders number cells row by row, which is already a spatially coherent order.
+
+The order is canonical: renumbering a renumbered tissue changes nothing, so a run that
+renumbers at fixed steps resumes bit for bit from a frame stored at such a step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, error_model="numpy")
+def renumber_kernel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he):
+    """Renumber in place (see the module docstring); return whether anything moved.
+    Needs two work arrays of one entry per half-edge."""
+    n_h = he_src.shape[0]
+    n_v = positions.shape[0]
+    new_he = np.full(n_h, -1, dtype=np.int64)
+    k = 0
+    for c in range(cell_he.shape[0]):
+        h = cell_he[c]
+        while True:
+            new_he[h] = k
+            k += 1
+            h = he_next[h]
+            if h == cell_he[c]:
+                break
+    for h in range(n_h):  # the boundary of a free sheet, in its old order
+        if new_he[h] < 0:
+            new_he[h] = k
+            k += 1
+    work = np.empty(n_h, dtype=np.int64)
+    for h in range(n_h):  # work = old half-edge of every new one
+        work[new_he[h]] = h
+    new_vert = np.full(n_v, -1, dtype=np.int64)
+    m = 0
+    for j in range(n_h):
+        v = he_src[work[j]]
+        if new_vert[v] < 0:
+            new_vert[v] = m
+            m += 1
+    moved = False
+    for h in range(n_h):
+        if new_he[h] != h:
+            moved = True
+    for v in range(n_v):
+        if new_vert[v] != v:
+            moved = True
+    if not moved:
+        return False
+    for arr, mapping in ((he_src, new_vert), (he_tgt, new_vert), (he_next, new_he),
+                         (he_prev, new_he), (he_twin, new_he)):
+        for h in range(n_h):
+            work[new_he[h]] = mapping[arr[h]]
+        arr[:] = work
+    for h in range(n_h):
+        work[new_he[h]] = he_cell[h]
+    he_cell[:] = work
+    for c in range(cell_he.shape[0]):
+        cell_he[c] = new_he[cell_he[c]]
+    moved_pos = np.empty_like(positions)
+    for v in range(n_v):
+        moved_pos[new_vert[v], 0] = positions[v, 0]
+        moved_pos[new_vert[v], 1] = positions[v, 1]
+    positions[:, :] = moved_pos
+    return True

@@ -1,0 +1,88 @@
+"""Renumbering half-edges and vertices into cell order (Tissue.renumber): the same tissue
+under new numbers, canonical, and runs that renumber resume bit for bit."""
+
+import numpy as np
+import pytest
+import reference as ref
+
+import vertexflow as vf
+from vertexflow import defaults
+
+
+def _scrambled(tissue, seed=0):
+    """``tissue`` with half-edges and vertices in random order (cells keep their numbers)."""
+    rng = np.random.default_rng(seed)
+    new_h = rng.permutation(tissue.n_half_edges)
+    new_v = rng.permutation(tissue.n_verts)
+    old_h = np.argsort(new_h)
+    old_v = np.argsort(new_v)
+    t = tissue
+    return vf.Tissue(t.positions[old_v], new_v[t.he_src[old_h]], new_v[t.he_tgt[old_h]],
+                     t.he_cell[old_h], new_h[t.he_next[old_h]], new_h[t.he_prev[old_h]],
+                     new_h[t.he_twin[old_h]], new_h[t.cell_he], box=t.box)
+
+
+@pytest.mark.parametrize("make", [lambda: vf.voronoi(40, seed=2),
+                                  lambda: ref.free_square_sheet(3, noise=0.05, seed=1)])
+def test_renumbering_keeps_the_tissue_and_puts_it_in_cell_order(make):
+    original = make()
+    tissue = _scrambled(original)
+    before_areas = ref.areas(tissue)
+    model = vf.VertexModel(beta=0.3)
+    forces = model.forces(tissue)
+    by_position = {tuple(p): f for p, f in zip(tissue.positions, forces)}
+    assert tissue.renumber() is True
+    tissue.validate()
+    np.testing.assert_allclose(ref.areas(tissue), before_areas, rtol=1e-13)  # cells kept
+    after = model.forces(tissue)
+    for p, f in zip(tissue.positions, after):  # every vertex moved with its force
+        np.testing.assert_allclose(f, by_position[tuple(p)], rtol=0, atol=1e-14)
+    inner = tissue.he_cell >= 0
+    # the half-edges of cell c are one block, cells in order, the boundary last
+    assert np.all(np.diff(tissue.he_cell[inner]) >= 0) and np.all(inner[:inner.sum()])
+    assert np.array_equal(tissue.cell_he, np.searchsorted(tissue.he_cell[inner],
+                                                          np.arange(tissue.n_cells)))
+    # vertices numbered in the order they first leave a half-edge
+    first = np.unique(tissue.he_src, return_index=True)[1]
+    assert np.all(np.diff(first) > 0)
+    assert tissue.renumber() is False  # canonical: a second renumbering changes nothing
+
+
+def test_edges_follow_the_new_numbers():
+    tissue = _scrambled(vf.voronoi(30, seed=4))
+    tissue.edges  # cached before
+    tissue.renumber()
+    assert np.array_equal(tissue.edges, np.flatnonzero(tissue.he_twin > np.arange(tissue.n_half_edges)))
+
+
+@pytest.fixture
+def small_renumbered(monkeypatch):
+    monkeypatch.setattr(defaults, "RENUMBER_MIN_CELLS", 100)
+    monkeypatch.setattr(defaults, "RENUMBER_EVERY", 200)
+
+
+def test_a_run_that_renumbers_resumes_bit_for_bit(small_renumbered):
+    tissue = _scrambled(vf.voronoi(150, seed=4))
+    model = vf.VertexModel(beta=0.45)
+    straight = tissue.copy()
+    sim = vf.Simulation(straight, model)
+    sim.run(600)
+    assert sim.t1.n_total > 0, "no flip: the test checks nothing of the T1 path"
+    first = tissue.copy()
+    sim1 = vf.Simulation(first, model)
+    sim1.run(400)
+    # resume from the stored form of the state at step 400, as a trajectory frame holds it
+    stored = vf.Tissue.from_halfedge_table(first.positions, first.halfedge_table(), first.box)
+    resumed = vf.Simulation(stored, model, step=400, t1_counter=sim1.t1)
+    resumed.run(200)
+    assert np.array_equal(stored.positions, straight.positions)
+    assert np.array_equal(stored.halfedge_table(), straight.halfedge_table())
+    assert resumed.t1.n_total == sim.t1.n_total
+
+
+def test_small_tissues_are_never_renumbered():
+    tissue = _scrambled(vf.hexagonal(100, seed=1))  # no short edge: no flip
+    table = tissue.halfedge_table()
+    sim = vf.Simulation(tissue, vf.VertexModel(beta=0.1))
+    sim.run(100)  # from step 0, a multiple of RENUMBER_EVERY
+    assert sim.t1.n_total == 0 and np.array_equal(tissue.halfedge_table(), table)
