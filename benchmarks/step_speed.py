@@ -245,19 +245,20 @@ print(time.perf_counter() - t, time.process_time() - c)
 """
 
 MEMORY = """
-import resource, sys
+import gc
 import vertexflow as vf
-small = vf.hexagonal(100, seed=1)
-vf.Simulation(small, vf.VertexModel(beta=0.3)).run(100)
-def peak_kb():
+for n in (100, 10_000):  # load the kernels of both paths (serial, parallel and renumbering)
+    vf.Simulation(vf.hexagonal(n, seed=1), vf.VertexModel(beta=0.3)).run(100)
+gc.collect()
+def kb(key):
     return next(int(line.split()[1]) for line in open("/proc/self/status")
-                if line.startswith("VmHWM"))
-base = peak_kb()
+                if line.startswith(key))
+base = kb("VmRSS")
 tissue = vf.hexagonal({n}, seed=1)
-built = peak_kb()
+built = kb("VmHWM")
 open("/proc/self/clear_refs", "w").write("5")  # reset the peak to the current resident size
 vf.Simulation(tissue, vf.VertexModel(beta=0.3)).run(200)
-print(base, built, peak_kb())
+print(base, built, kb("VmHWM"))
 """
 
 
@@ -332,7 +333,8 @@ def main() -> None:
               "(start: import, 100 cells prepared, 100 steps)", flush=True)
         m = memory()
         print(f"memory at N = {m['n']}: {m['built']:.0f} B/cell to build, peak {m['run']:.0f} "
-              "B/cell during 200 steps (above the interpreter with vertexflow loaded)")
+              "B/cell during 200 steps (above the resident size of the interpreter with "
+              "vertexflow and its kernels loaded)")
 
 
 if __name__ == "__main__":

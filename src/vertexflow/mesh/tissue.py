@@ -79,68 +79,83 @@ class Tissue:
         if positions.ndim != 2 or positions.shape[1] != 2:
             raise MeshError(f"positions.shape = {positions.shape}; expected (n_verts, 2)")
         n_verts = positions.shape[0]
-        cells = [_indices(c, k) for k, c in enumerate(cells)]
-        if not cells:
-            raise MeshError("no cells given; expected at least one cell (a list of vertex indices)")
-        src, cell_of, nxt, prv = [], [], [], []
-        directed: dict[tuple[int, int], int] = {}
-        cell_he = np.empty(len(cells), dtype=np.int64)
-        for c, verts in enumerate(cells):
-            if len(verts) < 3:
-                raise MeshError(f"cell {c} has {len(verts)} vertices; a cell needs at least 3")
-            if len(set(verts)) != len(verts):
-                raise MeshError(f"cell {c} lists a vertex twice: {verts}")
-            for v in verts:
-                if not 0 <= v < n_verts:
-                    raise MeshError(
-                        f"cell {c} refers to vertex {v}; valid indices are 0..{n_verts - 1}"
-                    )
-            start = len(src)
-            k = len(verts)
-            cell_he[c] = start
-            for j, v in enumerate(verts):
-                key = (v, verts[(j + 1) % k])
-                if key in directed:
-                    raise MeshError(
-                        f"the edge {key[0]}->{key[1]} appears in two cells "
-                        f"({cell_of[directed[key]]} and {c}): two cells list the same edge in the "
-                        "same direction, so one of them is not counterclockwise"
-                    )
-                directed[key] = len(src)
-                src.append(v)
-                cell_of.append(c)
-                nxt.append(start + (j + 1) % k)
-                prv.append(start + (j - 1) % k)
-        n_inner = len(src)
-        tgt = [src[n] for n in nxt]
-        twin = [-1] * n_inner
+        table = _valid_table(cells, n_verts)
+        if table is not None:  # an integer array of equal-sized, valid cells
+            sizes = np.full(table.shape[0], table.shape[1], dtype=np.int64)
+            flat = table.ravel()
+        else:
+            cells = [_indices(c, k) for k, c in enumerate(cells)]
+            if not cells:
+                raise MeshError("no cells given; expected at least one cell (a list of vertex "
+                                "indices)")
+            for c, verts in enumerate(cells):
+                if len(verts) < 3:
+                    raise MeshError(f"cell {c} has {len(verts)} vertices; a cell needs at least 3")
+                if len(set(verts)) != len(verts):
+                    raise MeshError(f"cell {c} lists a vertex twice: {verts}")
+                for v in verts:
+                    if not 0 <= v < n_verts:
+                        raise MeshError(
+                            f"cell {c} refers to vertex {v}; valid indices are 0..{n_verts - 1}"
+                        )
+            sizes = np.fromiter((len(verts) for verts in cells), dtype=np.int64, count=len(cells))
+            flat = np.fromiter((v for verts in cells for v in verts), dtype=np.int64,
+                               count=int(sizes.sum()))
+        # half-edges of cell 0, then cell 1, ...; the arrays are built without a Python
+        # object per half-edge (a 10^5-cell tissue would leave ~1 kB a cell of heap behind)
+        n_inner = int(sizes.sum())
+        cell_he = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+        src = flat
+        cell_of = np.repeat(np.arange(sizes.shape[0], dtype=np.int64), sizes)
+        local = np.arange(n_inner, dtype=np.int64) - np.repeat(cell_he, sizes)
+        size_of = np.repeat(sizes, sizes)
+        nxt = cell_he[cell_of] + (local + 1) % size_of
+        prv = cell_he[cell_of] + (local - 1) % size_of
+        tgt = src[nxt]
+        key = src * n_verts + tgt  # the directed edge src -> tgt
+        order = np.argsort(key, kind="stable")
+        repeated = np.flatnonzero(key[order[1:]] == key[order[:-1]])
+        if repeated.size:  # report the first repeat in half-edge order, as a walk would
+            second = order[repeated + 1]
+            h = int(second.min())
+            first = int(order[np.searchsorted(key[order], key[h])])
+            raise MeshError(
+                f"the edge {src[h]}->{tgt[h]} appears in two cells "
+                f"({cell_of[first]} and {cell_of[h]}): two cells list the same edge in the "
+                "same direction, so one of them is not counterclockwise"
+            )
+        reverse = tgt * n_verts + src
+        found = np.searchsorted(key[order], reverse)
+        found = np.minimum(found, n_inner - 1)
+        has_twin = key[order][found] == reverse
+        twin = np.where(has_twin, order[found], -1)
+        lonely = np.flatnonzero(~has_twin)
+        if lonely.size and box.periodic:
+            h = int(lonely[0])
+            raise MeshError(
+                f"edge {src[h]}->{tgt[h]} of cell {cell_of[h]} has no neighbouring cell; "
+                "in a periodic box every edge must be shared by two cells"
+            )
+        # a free sheet: one boundary half-edge for every edge of one cell only, in order
+        n_h = n_inner + lonely.size
+        boundary = np.arange(n_inner, n_h, dtype=np.int64)
+        src = np.concatenate([src, tgt[lonely]])
+        tgt = np.concatenate([tgt, src[lonely]])
+        cell_of = np.concatenate([cell_of, np.full(lonely.size, NO_CELL, dtype=np.int64)])
+        twin = np.concatenate([twin, lonely])
+        twin[lonely] = boundary
         boundary_from: dict[int, int] = {}
-        for h in range(n_inner):
-            t = directed.get((tgt[h], src[h]))
-            if t is not None:
-                twin[h] = t
-                continue
-            if box.periodic:
+        for b in boundary.tolist():
+            if int(src[b]) in boundary_from:
                 raise MeshError(
-                    f"edge {src[h]}->{tgt[h]} of cell {cell_of[h]} has no neighbouring cell; "
-                    "in a periodic box every edge must be shared by two cells"
-                )
-            b = len(src)
-            src.append(tgt[h])
-            tgt.append(src[h])
-            cell_of.append(NO_CELL)
-            nxt.append(-1)
-            prv.append(-1)
-            twin.append(h)
-            twin[h] = b
-            if tgt[h] in boundary_from:
-                raise MeshError(
-                    f"vertex {tgt[h]} is visited twice by the free boundary; "
+                    f"vertex {src[b]} is visited twice by the free boundary; "
                     "such pinch points are not supported"
                 )
-            boundary_from[tgt[h]] = b
-        for b in range(n_inner, len(src)):
-            n = boundary_from[tgt[b]]
+            boundary_from[int(src[b])] = b
+        nxt = np.concatenate([nxt, np.full(lonely.size, -1, dtype=np.int64)])
+        prv = np.concatenate([prv, np.full(lonely.size, -1, dtype=np.int64)])
+        for b in boundary.tolist():
+            n = boundary_from[int(tgt[b])]
             nxt[b] = n
             prv[n] = b
         as_i = lambda a: np.asarray(a, dtype=np.int64)  # noqa: E731
@@ -342,6 +357,21 @@ class Tissue:
 
 
 _ARRAYS = ("positions", "he_src", "he_tgt", "he_cell", "he_next", "he_prev", "he_twin", "cell_he")
+
+
+def _valid_table(cells, n_verts: int):
+    """``cells`` as an (n_cells, k) int64 array if it is an integer array of cells that
+    pass the per-cell checks of :meth:`Tissue.from_polygons` (else None: the general path
+    then names the first problem)."""
+    if not (isinstance(cells, np.ndarray) and cells.ndim == 2 and cells.size
+            and np.issubdtype(cells.dtype, np.integer) and cells.shape[1] >= 3):
+        return None
+    table = cells.astype(np.int64)
+    ordered = np.sort(table, axis=1)
+    if (ordered[:, 0] < 0).any() or (ordered[:, -1] >= n_verts).any() or \
+            (ordered[:, 1:] == ordered[:, :-1]).any():
+        return None
+    return table
 
 
 def _indices(cell, k: int) -> list[int]:
