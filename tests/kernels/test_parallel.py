@@ -97,3 +97,40 @@ def test_the_thread_count_is_checked():
         vf.Simulation(tissue, model, threads=numba.config.NUMBA_NUM_THREADS + 1)
     with pytest.raises(vf.ParameterError, match="threads"):
         vf.Simulation(tissue, model, threads=-1)
+
+
+@pytest.mark.parametrize("rule", ["lengthening", "energy"])
+def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
+    from vertexflow._kernels.t1 import t1_sweep
+    from vertexflow.physics import T1_RULES
+
+    model = vf.VertexModel(beta=0.3)
+    results = []
+    for precomputed in (False, True):
+        tissue = vf.voronoi(150, seed=6)
+        g = model.geometry(tissue)
+        edges = tissue.edges
+        eligible = np.zeros(tissue.n_half_edges, np.int8)
+        args = (tissue.box.vector, T1_RULES[rule], 0.15, 0.2)
+        extra = ()
+        if precomputed:
+            decisions = np.empty(edges.shape[0], np.int8)
+            parallel.trial_decisions(tissue.positions, tissue.he_src, tissue.he_tgt,
+                                     tissue.he_cell, tissue.he_next, tissue.he_prev,
+                                     tissue.he_twin, edges, eligible, *args, model.vector,
+                                     g.edge_len, g.area, g.perimeter, g.q_edge, decisions)
+            assert (decisions == 1).sum() > 5 and (decisions == 0).sum() > 5
+            touched = np.zeros(tissue.n_cells, np.int8)
+            extra = (decisions, touched)
+        log = (np.zeros(1000, np.int64), np.zeros((1000, 4), np.int64), np.zeros((1000, 2)))
+        n, bad = t1_sweep(tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_cell,
+                          tissue.he_next, tissue.he_prev, tissue.he_twin, tissue.cell_he, edges,
+                          eligible, *args, model.vector, model.shape_code, g.edge_vec,
+                          g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge, g.q_active,
+                          g.centre, *log, 0, *extra)
+        if precomputed:
+            assert not touched.any()
+        results.append((n, tissue.positions, tissue.halfedge_table(), g.area, log[1][:n]))
+    assert results[0][0] > 5, "too few flips: the test checks little"
+    for a, b in zip(*results):
+        assert np.array_equal(a, b)

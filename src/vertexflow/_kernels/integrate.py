@@ -33,14 +33,16 @@ OK, BAD_CELL, LOG_FULL = 0, 1, 2
 def t1_step(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
             eligible, box, t1_rule, t1_threshold, t1_new_length, params, shape_code, edge_vec,
             edge_len, edge_inv, area, perimeter, q_edge, q_active, centre, log_edge, log_cells,
-            log_xy, log_step, n_logged, step):
-    """Stage 2 of a step: the T1 sweep (:func:`~vertexflow._kernels.t1.t1_sweep`), its
-    flips logged with ``step``.  Returns ``(n_logged, bad)`` as the sweep does."""
+            log_xy, log_step, n_logged, step, decisions=None, touched=None):
+    """Stage 2 of a step: the T1 sweep (:func:`~vertexflow._kernels.t1.t1_sweep`, with
+    its optional precomputed ``decisions``), its flips logged with ``step``.  Returns
+    ``(n_logged, bad)`` as the sweep does."""
     n_before = n_logged
     n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
                              cell_he, edges, eligible, box, t1_rule, t1_threshold, t1_new_length,
                              params, shape_code, edge_vec, edge_len, edge_inv, area, perimeter,
-                             q_edge, q_active, centre, log_edge, log_cells, log_xy, n_logged)
+                             q_edge, q_active, centre, log_edge, log_cells, log_xy, n_logged,
+                             decisions, touched)
     for j in range(n_before, n_logged):
         log_step[j] = step
     return n_logged, bad

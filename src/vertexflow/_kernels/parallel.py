@@ -8,6 +8,11 @@ Every pass writes each output from one thread only and sums nothing across threa
   integer reduction, exact in any order;
 * cell shapes and the per-cell stress coefficients: one cell per iteration; the first bad
   cell is a ``min`` reduction, exact in any order;
+* the T1 sweep stays serial, but the in-place trials of its candidates (nearly all of
+  its work in the rhombile and fluid regimes, where hundreds of collapsed edges are
+  tested every step and few flip) are evaluated beforehand on threads
+  (:func:`trial_decisions`); the sweep uses them wherever no flip has changed the
+  candidate's cells, so it makes the same flips as the serial one, bit for bit;
 * forces are *gathered*: every vertex sums the forces of the edges around it, in the
   order of its outgoing half-edges starting from the smallest index (a canonical order
   that depends on the mesh only; recomputed after every sweep that flips), instead of every edge adding to its two ends
@@ -24,8 +29,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange, uint64
 
-from .forces import cell_coefficients, edge_force
+from .forces import A0, BETA, K_A, K_P, P0, cell_coefficients, edge_force
 from .geometry import _edge_shape, _inertia_q, update_edge
+from .integrate import BAD_CELL, LOG_FULL, OK, t1_step
+from .t1 import (ELIGIBLE, ENERGY, INELIGIBLE, LENGTHENING, UNKNOWN, _trial_in_place, can_flip,
+                 t1_cells)
 
 # numba inlines these into the parallel loops (LLVM does not inline calls there, and a
 # call per edge or cell passing arrays costs more than the work)
@@ -33,7 +41,6 @@ _update_edge = njit(cache=True, inline="always", error_model="numpy")(update_edg
 _edge_shape_inline = njit(cache=True, inline="always", error_model="numpy")(_edge_shape.py_func)
 _cell_coefficients = njit(cache=True, inline="always",
                           error_model="numpy")(cell_coefficients.py_func)
-from .integrate import BAD_CELL, LOG_FULL, OK, t1_step
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -125,6 +132,38 @@ def forces_parallel(he_cell, he_prev, he_twin, edges, edge_vec, edge_inv, area, 
         forces[i, 1] = fy
 
 
+@njit(cache=True, error_model="numpy")
+def _decide(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, eligible, box, rule,
+            new_length, model, area, perimeter, q_edge, h):
+    """The in-place trial of the short edge ``h``: 1 keep, 0 reject, -1 not eligible.
+    A compiled call of its own: numba's parfor passes reject the trial inlined."""
+    if eligible[h] == UNKNOWN:
+        eligible[h] = ELIGIBLE if can_flip(he_cell, he_next, he_prev, he_twin, h) else INELIGIBLE
+    if eligible[h] == INELIGIBLE:
+        return -1
+    c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
+    return 1 if _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, rule,
+                                h, new_length, model, area, perimeter, q_edge, c1, c2, c3,
+                                c4) else 0
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def trial_decisions(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, edges,
+                    eligible, box, rule, threshold, new_length, params, edge_len, area,
+                    perimeter, q_edge, decisions):
+    """Fill ``decisions`` (int8, one per entry of ``edges``) with the in-place trial of
+    every eligible edge shorter than ``threshold`` (1 keep, 0 reject, -1 not a
+    candidate), on the current state; fills the eligibility memo as the sweep would."""
+    model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
+    for k in prange(edges.shape[0]):
+        decision = -1
+        if edge_len[edges[k]] < threshold:
+            decision = _decide(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
+                               eligible, box, rule, new_length, model, area, perimeter, q_edge,
+                               edges[k])
+        decisions[k] = decision
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def euler_parallel(positions, forces, dt_over_gamma, strain_step):
     """``r += (dt/gamma) F``, then the affine shear ``x += strain_step * y``."""
@@ -151,6 +190,9 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
     forces = np.empty((n_verts, 2))
     vert_he = np.empty(n_verts, dtype=np.int64)
     pull = np.empty((he_src.shape[0], 2))
+    decisions = np.empty(edges.shape[0], dtype=np.int8)
+    touched = np.zeros(cell_he.shape[0], dtype=np.int8)
+    trials = (t1_rule == LENGTHENING or t1_rule == ENERGY) and shape_code == 0
     outgoing_half_edges(he_src, vert_he)
     for k in range(n_steps):
         bad, n_short = geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he,
@@ -160,12 +202,18 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
             return k, BAD_CELL, bad, n_logged
         if n_short > 0:
             n_before = n_logged
+            if trials:
+                trial_decisions(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
+                                edges, eligible, box, t1_rule, t1_threshold, t1_new_length,
+                                params, edge_len, area, perimeter, q_edge, decisions)
+            else:
+                decisions[:] = -1
             n_logged, bad = t1_step(positions, he_src, he_tgt, he_cell, he_next, he_prev,
                                     he_twin, cell_he, edges, eligible, box, t1_rule,
                                     t1_threshold, t1_new_length, params, shape_code, edge_vec,
                                     edge_len, edge_inv, area, perimeter, q_edge, q_active,
                                     centre, log_edge, log_cells, log_xy, log_step, n_logged,
-                                    first_step + k)
+                                    first_step + k, decisions, touched)
             if n_logged > n_before:  # flips change which half-edges leave their vertices
                 outgoing_half_edges(he_src, vert_he)
             if bad >= 0:

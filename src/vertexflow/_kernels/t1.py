@@ -530,7 +530,7 @@ def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, r
 def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
              eligible, box, rule, threshold, new_length, params, shape_code,
              edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre,
-             log_edge, log_cells, log_xy, n_logged):
+             log_edge, log_cells, log_xy, n_logged, decisions=None, touched=None):
     """Apply the T1 ``rule`` (a code of :data:`T1_RULES`) to every eligible edge shorter
     than ``threshold``; append each flip made to the log.
 
@@ -547,6 +547,15 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     of the rules that test a flip).  The log arrays are filled from index ``n_logged``
     while there is room.  Returns ``(n_logged, bad)``: the new number of logged flips and
     a cell left inverted by a flip of an unconditional rule (or -1).
+
+    ``decisions`` (int8, one per entry of ``edges``; optional) holds the in-place trial
+    of every candidate evaluated before the sweep on its starting state (1 keep, 0
+    reject, -1 not evaluated; :func:`vertexflow._kernels.parallel.trial_decisions`).  It
+    is used for a candidate none of whose four cells a flip of this sweep has changed
+    (``touched``, int8 per cell, all zero on entry and on return): every input of the
+    trial (the six vertices, the four cells, the links of h) belongs to those cells, so
+    the decision is the one the sweep would compute, and the sweep is the same bit for
+    bit with or without them.
     """
     capacity = log_edge.shape[0]
     local = np.empty(N_LOCAL, dtype=np.int64)
@@ -558,6 +567,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
     thr2 = threshold * threshold
     bad = -1
+    n_start = n_logged
     for k in range(edges.shape[0]):
         if n_logged >= capacity:
             break
@@ -586,9 +596,14 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         if rule == DOUBLE:
             length = 2.0 * np.sqrt(length2)
         if tested and shape_code == 0:  # the edge tensor: decide without touching the mesh
-            if not _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box,
-                                   rule, h, length, model, area, perimeter, q_edge, c1, c2,
-                                   c3, c4):
+            if decisions is not None and decisions[k] >= 0 and not (
+                    touched[c1] or touched[c2] or touched[c3] or touched[c4]):
+                keep = decisions[k] == 1
+            else:
+                keep = _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin,
+                                       box, rule, h, length, model, area, perimeter, q_edge, c1,
+                                       c2, c3, c4)
+            if not keep:
                 continue
             tested = False  # decided: make the flip
         _local_half_edges(he_next, he_prev, he_twin, h, local)
@@ -631,4 +646,11 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         log_xy[n_logged, 0] = mx
         log_xy[n_logged, 1] = my
         n_logged += 1
+        if touched is not None:
+            for i in range(4):
+                touched[cells[i]] = 1
+    if touched is not None:
+        for j in range(n_start, n_logged):
+            for i in range(4):
+                touched[log_cells[j, i]] = 0
     return n_logged, bad
