@@ -179,9 +179,11 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
                      edges, box, params, shape_code, dt_over_gamma, strain_step, n_steps,
                      t1_rule, t1_threshold, t1_new_length, edge_vec, edge_len, edge_inv, area,
                      perimeter, q_edge, q_active, centre, log_edge, log_cells, log_xy, log_step,
-                     n_logged, first_step):
+                     n_logged, first_step, trials_first):
     """:func:`~vertexflow._kernels.integrate.advance` (same arguments, same returns) with
-    the passes of this module; the thread count is numba's (``numba.set_num_threads``)."""
+    the passes of this module; the thread count is numba's (``numba.set_num_threads``).
+    ``trials_first``: evaluate the T1 trials beforehand (:func:`trial_decisions`; worth it
+    on more than one thread only, the flips are the same either way)."""
     capacity = log_edge.shape[0]
     n_verts = positions.shape[0]
     eligible = np.zeros(he_src.shape[0], dtype=np.int8)
@@ -192,7 +194,7 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
     pull = np.empty((he_src.shape[0], 2))
     decisions = np.empty(edges.shape[0], dtype=np.int8)
     touched = np.zeros(cell_he.shape[0], dtype=np.int8)
-    trials = (t1_rule == LENGTHENING or t1_rule == ENERGY) and shape_code == 0
+    trials = (t1_rule == LENGTHENING or t1_rule == ENERGY) and shape_code == 0 and trials_first
     outgoing_half_edges(he_src, vert_he)
     for k in range(n_steps):
         bad, n_short = geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he,
