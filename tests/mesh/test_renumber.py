@@ -52,7 +52,8 @@ def test_edges_follow_the_new_numbers():
     tissue = _scrambled(vf.voronoi(30, seed=4))
     tissue.edges  # cached before
     tissue.renumber()
-    assert np.array_equal(tissue.edges, np.flatnonzero(tissue.he_twin > np.arange(tissue.n_half_edges)))
+    expected = np.flatnonzero(tissue.he_twin > np.arange(tissue.n_half_edges))
+    assert np.array_equal(tissue.edges, expected)
 
 
 @pytest.fixture

@@ -36,7 +36,7 @@ def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, min_bond_le
     """
     n_cells = offsets.shape[0] - 1
     n_half = he_twin.shape[0]
-    point_of = np.empty(n_half, dtype=np.int64)  # the polygon point each cell's half-edge leaves
+    point_of = np.empty(n_half, dtype=np.int64)  # the polygon point a cell's half-edge leaves
     for k in range(offsets[n_cells]):
         point_of[order[k]] = k
     re = np.zeros(n_cells)

@@ -1,8 +1,8 @@
 """The time step of large tissues on several threads (numba ``prange``).
 
 :func:`advance_parallel` is :func:`vertexflow._kernels.integrate.advance` with the
-per-edge, per-cell and per-vertex passes spread over threads; the T1 sweep stays serial.
-Every pass writes each output from one thread only and sums nothing across threads:
+per-edge, per-cell and per-vertex passes spread over threads.  Every pass writes each
+output from one thread only and sums nothing across threads:
 
 * edge vectors: one edge (and its twin) per iteration; the count of short edges is an
   integer reduction, exact in any order;
@@ -10,12 +10,13 @@ Every pass writes each output from one thread only and sums nothing across threa
   cell is a ``min`` reduction, exact in any order;
 * the T1 sweep stays serial, but the in-place trials of its candidates (nearly all of
   its work in the rhombile and fluid regimes, where hundreds of collapsed edges are
-  tested every step and few flip) are evaluated beforehand on threads
-  (:func:`trial_decisions`); the sweep uses them wherever no flip has changed the
+  tested every step and few flip) are evaluated beforehand on threads, when there is more
+  than one (:func:`trial_decisions`); the sweep uses them wherever no flip has changed the
   candidate's cells, so it makes the same flips as the serial one, bit for bit;
 * forces are *gathered*: every vertex sums the forces of the edges around it, in the
   order of its outgoing half-edges starting from the smallest index (a canonical order
-  that depends on the mesh only; recomputed after every sweep that flips), instead of every edge adding to its two ends
+  that depends on the mesh only; recomputed after every sweep that flips), instead of
+  every edge adding to its two ends
   (:func:`~vertexflow._kernels.forces.distribute_forces`, a scatter that would race).
 
 So the result is the same bit for bit for any number of threads, and a resumed run

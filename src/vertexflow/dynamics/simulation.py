@@ -116,8 +116,8 @@ class Simulation:
             raise ParameterError(
                 f"threads = {threads} but numba has {numba.config.NUMBA_NUM_THREADS}; use at "
                 "most that many, or set NUMBA_NUM_THREADS before starting Python")
-        self._advance = (parallel.advance_parallel if tissue.n_cells >= defaults.PARALLEL_MIN_CELLS
-                         else integrate.advance)
+        self._advance = (parallel.advance_parallel
+                         if tissue.n_cells >= defaults.PARALLEL_MIN_CELLS else integrate.advance)
         tissue.validate()
         self.tissue = tissue
         self.model = model
@@ -222,8 +222,8 @@ class Simulation:
         pending = []  # flips since the last record, written with the next one
         threads_before = numba.get_num_threads()
         numba.set_num_threads(self.threads or numba.config.NUMBA_NUM_THREADS)
-        parallel_args = ((numba.get_num_threads() > 1,) if self._advance is parallel.advance_parallel
-                         else ())
+        parallel_args = ((numba.get_num_threads() > 1,)
+                         if self._advance is parallel.advance_parallel else ())
         bar = progress_bar(int(n_steps), bool(progress), unit="step",
                            desc=progress if isinstance(progress, str) else "simulating")
         try:
