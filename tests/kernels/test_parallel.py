@@ -101,7 +101,7 @@ def test_the_thread_count_is_checked():
 
 @pytest.mark.parametrize("rule", ["lengthening", "energy"])
 def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
-    from vertexflow._kernels.t1 import t1_sweep
+    from vertexflow._kernels.t1 import NO_DECISIONS, t1_sweep
     from vertexflow.physics import T1_RULES
 
     model = vf.VertexModel(beta=0.3)
@@ -112,7 +112,7 @@ def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
         edges = tissue.edges
         eligible = np.zeros(tissue.n_half_edges, np.int8)
         args = (tissue.box.vector, T1_RULES[rule], 0.15, 0.2)
-        extra = ()
+        extra = (NO_DECISIONS, NO_DECISIONS)
         if precomputed:
             decisions = np.empty(edges.shape[0], np.int8)
             parallel.trial_decisions(tissue.positions, tissue.he_src, tissue.he_tgt,

@@ -184,7 +184,7 @@ def test_sweep_leaves_the_geometry_of_the_final_mesh(rule, shape_tensor):
     """The sweep updates the geometry locally after every flip and every undone trial;
     the result equals a full recomputation on the final mesh (the vertex-inertia tensor
     covers the second cell walk)."""
-    from vertexflow._kernels.t1 import t1_sweep
+    from vertexflow._kernels.t1 import NO_DECISIONS, t1_sweep
 
     model = vf.VertexModel(beta=0.3, shape_tensor=shape_tensor)
     tissue = vf.voronoi(80, seed=6)
@@ -196,7 +196,7 @@ def test_sweep_leaves_the_geometry_of_the_final_mesh(rule, shape_tensor):
                       tissue.box.vector, T1_RULES[rule], 0.15, 0.015,
                       model.vector, model.shape_code, geom.edge_vec, geom.edge_len,
                       geom.edge_inv, geom.area, geom.perimeter, geom.q_edge, geom.q_active,
-                      geom.centre, *log, 0)
+                      geom.centre, *log, 0, NO_DECISIONS, NO_DECISIONS)
     assert n > 0
     tissue.validate()
     full = model.geometry(tissue)

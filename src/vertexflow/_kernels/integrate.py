@@ -33,9 +33,9 @@ OK, BAD_CELL, LOG_FULL = 0, 1, 2
 def t1_step(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
             eligible, box, t1_rule, t1_threshold, t1_new_length, params, shape_code, edge_vec,
             edge_len, edge_inv, area, perimeter, q_edge, q_active, centre, log_edge, log_cells,
-            log_xy, log_step, n_logged, step, decisions=None, touched=None):
+            log_xy, log_step, n_logged, step, decisions, touched):
     """Stage 2 of a step: the T1 sweep (:func:`~vertexflow._kernels.t1.t1_sweep`, with
-    its optional precomputed ``decisions``), its flips logged with ``step``.  Returns
+    its precomputed ``decisions``, if any), its flips logged with ``step``.  Returns
     ``(n_logged, bad)`` as the sweep does."""
     n_before = n_logged
     n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
@@ -67,6 +67,7 @@ def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_
     capacity = log_edge.shape[0]
     n_verts = positions.shape[0]
     eligible = np.zeros(he_src.shape[0], dtype=np.int8)  # the T1 sweep's memo (this call only)
+    no_decisions = np.zeros(0, dtype=np.int8)
     area_stress = np.empty((cell_he.shape[0], 3))
     tension = np.empty(cell_he.shape[0])
     forces = np.empty((n_verts, 2))
@@ -83,7 +84,8 @@ def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_
                                     cell_he, edges, eligible, box, t1_rule, t1_threshold,
                                     t1_new_length, params, shape_code, edge_vec, edge_len,
                                     edge_inv, area, perimeter, q_edge, q_active, centre, log_edge,
-                                    log_cells, log_xy, log_step, n_logged, first_step + k)
+                                    log_cells, log_xy, log_step, n_logged, first_step + k,
+                                    no_decisions, no_decisions)
             if bad >= 0:
                 return k, BAD_CELL, bad, n_logged
         model_cell_coefficients(area, perimeter, q_active, params, area_stress, tension)

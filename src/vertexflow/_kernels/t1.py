@@ -209,6 +209,10 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     return mx, my
 
 
+#: ``decisions`` and ``touched`` of a :func:`t1_sweep` called from Python with no trial
+#: decided beforehand (kernels allocate their own empty array).
+NO_DECISIONS = np.zeros(0, dtype=np.int8)
+
 #: States of the eligibility memo of :func:`t1_sweep`.
 UNKNOWN, ELIGIBLE, INELIGIBLE = 0, 1, 2
 
@@ -530,7 +534,7 @@ def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, r
 def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
              eligible, box, rule, threshold, new_length, params, shape_code,
              edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre,
-             log_edge, log_cells, log_xy, n_logged, decisions=None, touched=None):
+             log_edge, log_cells, log_xy, n_logged, decisions, touched):
     """Apply the T1 ``rule`` (a code of :data:`T1_RULES`) to every eligible edge shorter
     than ``threshold``; append each flip made to the log.
 
@@ -548,10 +552,10 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     while there is room.  Returns ``(n_logged, bad)``: the new number of logged flips and
     a cell left inverted by a flip of an unconditional rule (or -1).
 
-    ``decisions`` (int8, one per entry of ``edges``; optional) holds the in-place trial
-    of every candidate evaluated before the sweep on its starting state (1 keep, 0
-    reject, -1 not evaluated; :func:`vertexflow._kernels.parallel.trial_decisions`).  It
-    is used for a candidate none of whose four cells a flip of this sweep has changed
+    ``decisions`` (int8, one per entry of ``edges``, or empty for none) holds the
+    in-place trial of every candidate evaluated before the sweep on its starting state (1
+    keep, 0 reject, -1 not evaluated; :func:`vertexflow._kernels.parallel.trial_decisions`).
+    It is used for a candidate none of whose four cells a flip of this sweep has changed
     (``touched``, int8 per cell, all zero on entry and on return): every input of the
     trial (the six vertices, the four cells, the links of h) belongs to those cells, so
     the decision is the one the sweep would compute, and the sweep is the same bit for
@@ -568,6 +572,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     thr2 = threshold * threshold
     bad = -1
     n_start = n_logged
+    precomputed = decisions.shape[0] > 0
     for k in range(edges.shape[0]):
         if n_logged >= capacity:
             break
@@ -596,7 +601,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         if rule == DOUBLE:
             length = 2.0 * np.sqrt(length2)
         if tested and shape_code == 0:  # the edge tensor: decide without touching the mesh
-            if decisions is not None and decisions[k] >= 0 and not (
+            if precomputed and decisions[k] >= 0 and not (
                     touched[c1] or touched[c2] or touched[c3] or touched[c4]):
                 keep = decisions[k] == 1
             else:
@@ -646,10 +651,10 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         log_xy[n_logged, 0] = mx
         log_xy[n_logged, 1] = my
         n_logged += 1
-        if touched is not None:
+        if precomputed:
             for i in range(4):
                 touched[cells[i]] = 1
-    if touched is not None:
+    if precomputed:
         for j in range(n_start, n_logged):
             for i in range(4):
                 touched[log_cells[j, i]] = 0

@@ -54,8 +54,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._kernels.t1 import (DOUBLE, ENERGY, FIXED, LENGTHENING, LOG_CELLS, can_flip, flip_edge,
-                           t1_cells, t1_sweep)
+from .._kernels.t1 import (DOUBLE, ENERGY, FIXED, LENGTHENING, LOG_CELLS, NO_DECISIONS, can_flip,
+                           flip_edge, t1_cells, t1_sweep)
 from ..defaults import DEFAULT_T1_RULE, T1_NEW_LENGTH_FACTOR, T1_THRESHOLD
 from ..errors import ParameterError
 from ..validation import lookup
@@ -156,7 +156,7 @@ def apply_t1_rule(tissue, model, rule: str = DEFAULT_T1_RULE, threshold: float =
                     tissue.box.vector, code, float(threshold), new_length,
                     model.vector, model.shape_code, geom.edge_vec, geom.edge_len, geom.edge_inv,
                     geom.area, geom.perimeter, geom.q_edge, geom.q_active, geom.centre,
-                    log_edge, log_cells, log_xy, 0)
+                    log_edge, log_cells, log_xy, 0, NO_DECISIONS, NO_DECISIONS)
     return log_cells[:n].copy()
 
 
