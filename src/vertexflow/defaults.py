@@ -130,3 +130,16 @@ LABELS_Z_THRESHOLD_PIXELS = 2.0  #: vertices closer than this many pixels form a
 LABELS_T1_WINDOW_FRAMES = 10     #: window tau of k_T1 of a segmented movie, in frame intervals
 TRACK_MIN_OVERLAP = 0.5          #: overlap tracking: shared pixels / the smaller cell's, at least
 LABELS_T1_MIN_PIXELS = 2.0       #: a contact counts for T1s once its edge is this long, pixels
+# Threads of one run
+#: Tissues of at least this many cells step on several threads
+#: (:mod:`vertexflow._kernels.parallel`); smaller ones stay on one, since sweeps
+#: parallelise over their points.
+PARALLEL_MIN_CELLS = 10_000
+#: Threads of a run of a large tissue; 0: all of numba's (``NUMBA_NUM_THREADS``, by
+#: default the number of cores).
+THREADS = 0
+#: Tissues of at least this many cells have their half-edges and vertices renumbered
+#: into cell order (:mod:`vertexflow._kernels.order`) at every record step that is a
+#: multiple of RENUMBER_EVERY (and at the start of a run at such a step).
+RENUMBER_MIN_CELLS = 10_000
+RENUMBER_EVERY = 10_000

@@ -78,7 +78,6 @@ def can_flip(he_cell, he_next, he_prev, he_twin, h):
     return _n_sides(he_next, h) > 3 and _n_sides(he_next, t) > 3
 
 
-@njit(cache=True, inline="always", error_model="numpy")
 def _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2):
     """Midpoint ``(mx, my)`` of the edge a -> b and the unit vector ``(px, py)`` along
     which a flip places vertex a (b goes the other way): the edge turned by +90 degrees,
@@ -133,6 +132,13 @@ def _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2):
     return mx, my, px, py, ox, oz, ow, oy, oa, ob
 
 
+#: :func:`_flip_frame` inlined by numba, for the trial of every candidate (the hot path) ...
+_flip_frame_inline = njit(cache=True, inline="always", error_model="numpy")(_flip_frame)
+#: ... and called, for the flips made (rare): numba's inlining of this function costs
+#: about 2 s of compilation per call site.
+_flip_frame_call = njit(cache=True, error_model="numpy")(_flip_frame)
+
+
 @njit(cache=True, error_model="numpy")
 def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he,
               box, h, new_length):
@@ -158,7 +164,7 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     c3 = he_cell[v]
     c4 = he_cell[s]
     # geometry: rotate the edge about its midpoint, vertex a towards C1
-    mx, my, px, py = _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)[:4]
+    mx, my, px, py = _flip_frame_call(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)[:4]
     half = 0.5 * new_length
     for k in range(3):  # one inlined wrap (see _flip_frame)
         if k == 0:
@@ -202,6 +208,10 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
         cell_he[c] = _smallest_in_cycle(he_next, g)
     return mx, my
 
+
+#: ``decisions`` and ``touched`` of a :func:`t1_sweep` called from Python with no trial
+#: decided beforehand (kernels allocate their own empty array).
+NO_DECISIONS = np.zeros(0, dtype=np.int8)
 
 #: States of the eligibility memo of :func:`t1_sweep`.
 UNKNOWN, ELIGIBLE, INELIGIBLE = 0, 1, 2
@@ -511,7 +521,7 @@ def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, r
     t = he_twin[h]
     a = he_src[h]
     b = he_tgt[h]
-    _, _, px, py, x, z, w, y, ra, rb = _flip_frame(positions, he_src, he_tgt, box, a, b,
+    _, _, px, py, x, z, w, y, ra, rb = _flip_frame_inline(positions, he_src, he_tgt, box, a, b,
                                                    he_prev[h], he_next[h], he_prev[t], he_next[t])
     return _keeps_flip(rule, length, model, px, py, x, z, w, y, ra, rb,
                        (area[c1], perimeter[c1], q_edge[c1, 0], q_edge[c1, 1]),
@@ -524,7 +534,7 @@ def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, r
 def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
              eligible, box, rule, threshold, new_length, params, shape_code,
              edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre,
-             log_edge, log_cells, log_xy, n_logged):
+             log_edge, log_cells, log_xy, n_logged, decisions, touched):
     """Apply the T1 ``rule`` (a code of :data:`T1_RULES`) to every eligible edge shorter
     than ``threshold``; append each flip made to the log.
 
@@ -541,6 +551,15 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     of the rules that test a flip).  The log arrays are filled from index ``n_logged``
     while there is room.  Returns ``(n_logged, bad)``: the new number of logged flips and
     a cell left inverted by a flip of an unconditional rule (or -1).
+
+    ``decisions`` (int8, one per entry of ``edges``, or empty for none) holds the
+    in-place trial of every candidate evaluated before the sweep on its starting state (1
+    keep, 0 reject, -1 not evaluated; :func:`vertexflow._kernels.parallel.trial_decisions`).
+    It is used for a candidate none of whose four cells a flip of this sweep has changed
+    (``touched``, int8 per cell, all zero on entry and on return): every input of the
+    trial (the six vertices, the four cells, the links of h) belongs to those cells, so
+    the decision is the one the sweep would compute, and the sweep is the same bit for
+    bit with or without them.
     """
     capacity = log_edge.shape[0]
     local = np.empty(N_LOCAL, dtype=np.int64)
@@ -552,6 +571,8 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
     thr2 = threshold * threshold
     bad = -1
+    n_start = n_logged
+    precomputed = decisions.shape[0] > 0
     for k in range(edges.shape[0]):
         if n_logged >= capacity:
             break
@@ -580,9 +601,14 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         if rule == DOUBLE:
             length = 2.0 * np.sqrt(length2)
         if tested and shape_code == 0:  # the edge tensor: decide without touching the mesh
-            if not _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box,
-                                   rule, h, length, model, area, perimeter, q_edge, c1, c2,
-                                   c3, c4):
+            if precomputed and decisions[k] >= 0 and not (
+                    touched[c1] or touched[c2] or touched[c3] or touched[c4]):
+                keep = decisions[k] == 1
+            else:
+                keep = _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin,
+                                       box, rule, h, length, model, area, perimeter, q_edge, c1,
+                                       c2, c3, c4)
+            if not keep:
                 continue
             tested = False  # decided: make the flip
         _local_half_edges(he_next, he_prev, he_twin, h, local)
@@ -625,4 +651,11 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         log_xy[n_logged, 0] = mx
         log_xy[n_logged, 1] = my
         n_logged += 1
+        if precomputed:
+            for i in range(4):
+                touched[cells[i]] = 1
+    if precomputed:
+        for j in range(n_start, n_logged):
+            for i in range(4):
+                touched[log_cells[j, i]] = 0
     return n_logged, bad

@@ -8,10 +8,11 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import numba
 import numpy as np
 
 from .. import defaults
-from .._kernels import integrate
+from .._kernels import integrate, parallel
 from .._progress import progress_bar
 from ..analysis import State, T1RateCounter, measure
 from ..analysis.observables import Observables
@@ -63,6 +64,11 @@ class Simulation:
         Step number of the initial state (for resumed runs).
     t1_counter : T1RateCounter or None
         Restored T1 history of a resumed run.
+    threads : int
+        Threads of a tissue of at least ``PARALLEL_MIN_CELLS`` cells (0: all of numba's);
+        smaller tissues always step on one.  The trajectory of a large tissue is the same
+        bit for bit for any number of threads (:mod:`vertexflow._kernels.parallel`), and
+        differs from the one-thread kernel of small tissues by round-off only.
 
     Defaults are those of :mod:`vertexflow.defaults`.
     """
@@ -72,7 +78,7 @@ class Simulation:
                  t1_rule: str = defaults.DEFAULT_T1_RULE, t1_new_length: float | None = None,
                  record_every: int = defaults.RECORD_EVERY, t1_window: float = defaults.T1_WINDOW,
                  z_threshold: float = defaults.Z_THRESHOLD, step: int = 0,
-                 t1_counter: T1RateCounter | None = None):
+                 t1_counter: T1RateCounter | None = None, threads: int = defaults.THREADS):
         if not isinstance(model, VertexModel):
             raise ParameterError(f"model = {model!r}; expected a vertexflow.VertexModel")
         self.dt = require_number("dt", dt, minimum=0, strict=True)
@@ -105,6 +111,13 @@ class Simulation:
         self.record_every = require_integer("record_every", record_every, 1)
         self.t1_window = require_number("t1_window", t1_window, minimum=0, strict=True)
         self.z_threshold = require_number("z_threshold", z_threshold, minimum=0, strict=True)
+        self.threads = require_integer("threads", threads, 0)
+        if self.threads > numba.config.NUMBA_NUM_THREADS:
+            raise ParameterError(
+                f"threads = {threads} but numba has {numba.config.NUMBA_NUM_THREADS}; use at "
+                "most that many, or set NUMBA_NUM_THREADS before starting Python")
+        self._advance = (parallel.advance_parallel
+                         if tissue.n_cells >= defaults.PARALLEL_MIN_CELLS else integrate.advance)
         tissue.validate()
         self.tissue = tissue
         self.model = model
@@ -112,9 +125,6 @@ class Simulation:
         self.t1 = t1_counter or T1RateCounter(tissue.n_cells, window=self.t1_window,
                                               t_start=self.step * self.dt)
         self._geom = Geometry.empty(tissue.n_half_edges, tissue.n_cells)
-        self._area_stress = np.zeros((tissue.n_cells, 3))
-        self._tension = np.zeros(tissue.n_cells)
-        self._forces = np.zeros((tissue.n_verts, 2))
         self._log_edge = np.zeros(LOG_CAPACITY, dtype=np.int64)
         self._log_cells = np.zeros((LOG_CAPACITY, 4), dtype=np.int64)
         self._log_xy = np.zeros((LOG_CAPACITY, 2))
@@ -166,8 +176,10 @@ class Simulation:
         order; (2) geometry at r(s), stopping with :class:`SimulationError` on an
         inverted or NaN cell; (3) T1 sweep, flips logged with step s and time s dt;
         (4) forces; (5) explicit Euler; step += 1; (6) if ``step % record_every == 0``,
-        the observables are measured (:meth:`measure`) and passed with the T1 flips
-        since the previous record to every writer's ``record``.  On a blow-up the
+        a tissue of at least ``RENUMBER_MIN_CELLS`` cells is renumbered if the step is a
+        multiple of ``RENUMBER_EVERY`` (:meth:`Tissue.renumber`; also before the first
+        step), then the observables are measured (:meth:`measure`) and passed with the
+        T1 flips since the previous record to every writer's ``record``.  On a blow-up the
         pending flips go to every writer's ``record_t1`` before :class:`SimulationError`
         is raised.  A run that ends between record steps records its final state too
         (step ``n_steps`` after the start), so that it is never lost.
@@ -184,6 +196,8 @@ class Simulation:
             if isinstance(given, kind):
                 raise ParameterError(f"{name} takes a list; pass {name}=[{given!r}]")
         writers, updaters = tuple(writers), tuple(updaters)
+        if self.step % self.record_every == 0:
+            self._renumber()  # before writers attach: they see the renumbered tissue
         for writer in writers:
             if not isinstance(writer, Writer):
                 raise ParameterError(f"writers holds {writer!r}; expected Writer objects "
@@ -206,6 +220,10 @@ class Simulation:
             if missing or not writers:
                 last = self._record(missing, T1Records.empty())
         pending = []  # flips since the last record, written with the next one
+        threads_before = numba.get_num_threads()
+        numba.set_num_threads(self.threads or numba.config.NUMBA_NUM_THREADS)
+        parallel_args = ((numba.get_num_threads() > 1,)
+                         if self._advance is parallel.advance_parallel else ())
         bar = progress_bar(int(n_steps), bool(progress), unit="step",
                            desc=progress if isinstance(progress, str) else "simulating")
         try:
@@ -217,14 +235,13 @@ class Simulation:
                               *(u.trigger.next_step(self.step + 1) for u in updaters))
                 stop = min(natural, self.step + max(1, CHUNK_VERTEX_STEPS // t.n_verts))
                 g = self._geom
-                done, status, cell, n_logged = integrate.advance(
+                done, status, cell, n_logged = self._advance(
                     t.positions, t.he_src, t.he_tgt, t.he_cell, t.he_next, t.he_prev, t.he_twin,
                     t.cell_he, t.edges, box, self.model.vector, self.model.shape_code,
                     self.dt / self.gamma, strain_step, stop - self.step, self._t1_code,
                     self.t1_threshold, self.t1_new_length, g.edge_vec, g.edge_len, g.edge_inv,
-                    g.area, g.perimeter, g.q_edge, g.q_active, g.centre, self._area_stress,
-                    self._tension, self._forces, self._log_edge, self._log_cells, self._log_xy,
-                    self._log_step, 0, self.step)
+                    g.area, g.perimeter, g.q_edge, g.q_active, g.centre, self._log_edge,
+                    self._log_cells, self._log_xy, self._log_step, 0, self.step, *parallel_args)
                 failed_at = self.step + done
                 self.step += done
                 if strain_step:
@@ -239,14 +256,24 @@ class Simulation:
                         writer.record_t1(flips)
                     raise self._blow_up(failed_at, cell)
                 if self.step % self.record_every == 0:
+                    self._renumber()
                     last = self._record(writers, T1Records.join(pending))
                     pending = []
             if last is None or last["step"] != self.step:  # a run ending between records
                 last = self._record([w for w in writers if not w.has_step(self.step)],
                                     T1Records.join(pending))
         finally:
+            numba.set_num_threads(threads_before)
             bar.close()
         return last
+
+    def _renumber(self) -> None:
+        """Keep a large tissue's memory order coherent (see ``Tissue.renumber``): at the
+        record steps that are multiples of ``RENUMBER_EVERY``, so that a resumed run
+        renumbers where the uninterrupted one did."""
+        if (self.tissue.n_cells >= defaults.RENUMBER_MIN_CELLS
+                and self.step % defaults.RENUMBER_EVERY == 0):
+            self.tissue.renumber()
 
     def _drain(self, n: int) -> T1Records:
         if n == 0:
