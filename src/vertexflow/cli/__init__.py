@@ -68,6 +68,23 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("\nvertexflow: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:
+        if not _after_ctrl_c(exc):
+            raise
+        # e.g. numba interrupted while compiling a kernel fails on its half-built library
+        print("\nvertexflow: interrupted", file=sys.stderr)
+        return 130
+
+
+def _after_ctrl_c(exc: BaseException) -> bool:
+    """Whether ``exc`` was raised while a Ctrl-C (KeyboardInterrupt) was being handled."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 def as_option(message: str, parser) -> str:
