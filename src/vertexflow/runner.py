@@ -48,13 +48,16 @@ def model_from_config(config: RunConfig) -> VertexModel:
 
 
 def simulation_from_config(tissue, config: RunConfig, step: int = 0,
-                           t1_counter: T1RateCounter | None = None) -> Simulation:
-    """A :class:`Simulation` of ``tissue`` with the parameters of ``config``."""
+                           t1_counter: T1RateCounter | None = None,
+                           threads: int = defaults.THREADS) -> Simulation:
+    """A :class:`Simulation` of ``tissue`` with the parameters of ``config``; ``threads``
+    of a large tissue (:class:`Simulation`; not a parameter of the run: any number gives
+    the same results bit for bit)."""
     return Simulation(tissue, model_from_config(config), dt=config.dt, gamma=config.gamma,
                       t1_threshold=config.t1_threshold, t1_rule=config.t1_rule,
                       t1_new_length=config.t1_new_length, record_every=config.record_every,
                       t1_window=config.t1_window, z_threshold=config.z_threshold, step=step,
-                      t1_counter=t1_counter)
+                      t1_counter=t1_counter, threads=threads)
 
 
 def build_tissue(config: RunConfig):
@@ -118,7 +121,8 @@ def refuse_changes(path, stored: dict, given: dict | None, what: str = "run") ->
 
 
 def _resumed(path, steps: int | None = None, kind: str | None = None,
-             overrides: dict | None = None, protocol_overrides: dict | None = None):
+             overrides: dict | None = None, protocol_overrides: dict | None = None,
+             threads: int = defaults.THREADS):
     """Reopen ``path`` for appending: ``(writer, simulation, config, protocol)``, the
     simulation at the last frame with its T1 history.  ``kind`` is the protocol the file
     must hold (None: a plain run); ``overrides`` (run parameters) and
@@ -139,7 +143,7 @@ def _resumed(path, steps: int | None = None, kind: str | None = None,
                                          resumed.tissue.n_cells, window=config.t1_window,
                                          t_start=0.0)
         sim = simulation_from_config(resumed.tissue, config, step=resumed.step,
-                                     t1_counter=counter)
+                                     t1_counter=counter, threads=threads)
     except BaseException:
         resumed.writer.close()
         raise
@@ -147,19 +151,20 @@ def _resumed(path, steps: int | None = None, kind: str | None = None,
 
 
 def start_run(config: RunConfig, out, progress: bool = False, overwrite: bool = False,
-              log: Log = None) -> RunResult:
-    """Build, prepare (periodic tissues, if ``config.prepare``) and run ``config`` to ``out``."""
+              log: Log = None, threads: int = defaults.THREADS) -> RunResult:
+    """Build, prepare (periodic tissues, if ``config.prepare``) and run ``config`` to ``out``
+    (``threads``: see :func:`simulation_from_config`)."""
     check_output(out, overwrite)  # before the (slow) preparation
     config = with_seed(config)
     tissue, preparation = prepared_tissue(config, log)
-    sim = simulation_from_config(tissue, config)
+    sim = simulation_from_config(tissue, config, threads=threads)
     with _create(out, tissue, sim, config, preparation, overwrite) as writer:
         observables = sim.run(config.steps, writers=[writer], progress=progress)
     return RunResult(str(out), config, observables, preparation)
 
 
 def resume_run(path, steps: int | None = None, progress: bool = False,
-               overrides: dict | None = None) -> RunResult:
+               overrides: dict | None = None, threads: int = defaults.THREADS) -> RunResult:
     """Continue the run stored in ``path`` to ``steps`` total steps (default: its own).
 
     ``overrides`` may only repeat the stored values: a resumed run cannot change its
@@ -168,7 +173,7 @@ def resume_run(path, steps: int | None = None, progress: bool = False,
     """
     if steps is not None:
         RunConfig(steps=steps)  # the limits of a run
-    writer, sim, config, _ = _resumed(path, steps, overrides=overrides)
+    writer, sim, config, _ = _resumed(path, steps, overrides=overrides, threads=threads)
     with writer:
         observables = sim.run(config.steps - sim.step, writers=[writer], progress=progress)
     return RunResult(str(path), config, observables, None)

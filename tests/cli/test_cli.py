@@ -233,3 +233,15 @@ def test_record_every_alone_sets_a_matching_frame_interval(tmp_path, capsys):
         assert traj.params["frame_every"] == 1000
         assert traj.frame_steps.tolist() == [0, 1000]
         assert traj.observables["step"].tolist() == [0, 500, 1000]
+
+
+def test_threads_is_checked_first_and_changes_no_result(tmp_path, capsys):
+    code, _, err = run_cli(capsys, "run", "--threads", "999", "--out", tmp_path / "x.h5")
+    assert code == 2 and err.startswith("vertexflow: error: --threads = 999 but numba has")
+    assert "preparation" not in err and not (tmp_path / "x.h5").exists()
+    for threads in ("1", "0"):
+        assert run_cli(capsys, "run", "--cells", "100", "--steps", "50", "--seed", "2",
+                       "--threads", threads, "--out", tmp_path / f"{threads}.h5",
+                       "--quiet")[0] == 0
+    with open_trajectory(tmp_path / "1.h5") as a, open_trajectory(tmp_path / "0.h5") as b:
+        np.testing.assert_array_equal(a.frame(-1).positions, b.frame(-1).positions)

@@ -22,6 +22,10 @@ def add_parsers(sub) -> dict:
                      help="continue the run stored in --out up to --steps total steps")
     run.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--threads", type=int, default=defaults.THREADS,
+                     help=f"threads of a tissue of at least {defaults.PARALLEL_MIN_CELLS} cells "
+                          "(smaller ones use one); 0: all cores (default). Results are the "
+                          "same bit for bit for any number")
     run.set_defaults(handler=cmd_run)
 
     info = sub.add_parser("info", help="print a trajectory's parameters and last observables",
@@ -33,14 +37,18 @@ def add_parsers(sub) -> dict:
 
 
 def cmd_run(args) -> int:
+    from ..dynamics.simulation import check_threads
+
+    check_threads(args.threads)  # before the preparation
     progress = not args.quiet
     if args.resume:
         given = config_values(args)
         steps = given.pop("steps", None)
-        result = resume_run(args.out, steps=steps, progress=progress, overrides=given)
+        result = resume_run(args.out, steps=steps, progress=progress, overrides=given,
+                            threads=args.threads)
     else:
         result = start_run(run_config(args), args.out, progress=progress,
-                           overwrite=args.overwrite, log=print)
+                           overwrite=args.overwrite, log=print, threads=args.threads)
     obs = result.observables
     print(f"done: step {obs['step']} (time {obs['time']:g}), q = {obs['q']:.4f}, "
           f"psi6 = {obs['psi6']:.4f}, Z = {obs['Z']:.3f}, k_T1 = {obs['k_T1']:.3g}")

@@ -23,6 +23,16 @@ from ..physics import T1Records, VertexModel, t1_rule_code
 from ..validation import require_integer, require_number
 from .triggers import Updater, Writer
 
+
+def check_threads(threads) -> int:
+    """``threads`` if a run can use that many (0: all of numba's), else a ParameterError."""
+    threads = require_integer("threads", threads, 0)
+    if threads > numba.config.NUMBA_NUM_THREADS:
+        raise ParameterError(
+            f"threads = {threads} but numba has {numba.config.NUMBA_NUM_THREADS}; use at "
+            "most that many, or set NUMBA_NUM_THREADS before starting Python")
+    return threads
+
 #: Flip-log capacity of one :func:`~vertexflow._kernels.integrate.advance` call.
 LOG_CAPACITY = 4096
 #: The kernel returns to Python after at most this many vertex updates (steps times
@@ -111,11 +121,7 @@ class Simulation:
         self.record_every = require_integer("record_every", record_every, 1)
         self.t1_window = require_number("t1_window", t1_window, minimum=0, strict=True)
         self.z_threshold = require_number("z_threshold", z_threshold, minimum=0, strict=True)
-        self.threads = require_integer("threads", threads, 0)
-        if self.threads > numba.config.NUMBA_NUM_THREADS:
-            raise ParameterError(
-                f"threads = {threads} but numba has {numba.config.NUMBA_NUM_THREADS}; use at "
-                "most that many, or set NUMBA_NUM_THREADS before starting Python")
+        self.threads = check_threads(threads)
         self._advance = (parallel.advance_parallel
                          if tissue.n_cells >= defaults.PARALLEL_MIN_CELLS else integrate.advance)
         tissue.validate()
