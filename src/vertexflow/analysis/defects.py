@@ -98,10 +98,10 @@ def cell_velocities(trajectory, frame: int) -> np.ndarray:
 
 def _matching(ids, other) -> np.ndarray:
     """For every id of ``ids``, its index in ``other`` (-1 where it is missing)."""
-    order = np.argsort(other, kind="stable")
-    pos = np.clip(np.searchsorted(other[order], ids), 0, max(len(other) - 1, 0))
     if len(other) == 0:
         return np.full(len(ids), -1)
+    order = np.argsort(other, kind="stable")
+    pos = np.minimum(np.searchsorted(other[order], ids), len(other) - 1)
     return np.where(other[order][pos] == ids, order[pos], -1)
 
 

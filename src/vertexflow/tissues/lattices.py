@@ -123,7 +123,8 @@ def rhombile(shape: tuple[int, int] | None = None, noise: float = 0.0, seed=None
         raise ParameterError("give rhombile either shape or n_cells, not both")
     if n_cells is not None:
         n_cells = require_integer("n_cells", n_cells, 1)
-        if n_cells % 3 or _best_honeycomb(n_cells // 3) is None:
+        shape = None if n_cells % 3 else _best_honeycomb(n_cells // 3)
+        if shape is None:
             near = [3 * k for k in range(max(1, n_cells // 3 - 20), n_cells // 3 + 21)
                     if _best_honeycomb(k)]
             near = sorted(near, key=lambda n: abs(n - n_cells))[:4]
@@ -131,7 +132,6 @@ def rhombile(shape: tuple[int, int] | None = None, noise: float = 0.0, seed=None
                 f"n_cells = {n_cells} cannot be tiled by rhombi: a rhombile crystal has 3 cells "
                 "per hexagon of a near-square periodic honeycomb; try one of "
                 f"{', '.join(map(str, sorted(near)))} (--cells)")
-        shape = _best_honeycomb(n_cells // 3)
     honeycomb = hexagonal(shape=RHOMBILE_SHAPE if shape is None else shape, noise=0.0)
     scale = np.sqrt(3.0)  # hexagons of area 3 make rhombi of area 1
     box = honeycomb.box.scaled(scale)
