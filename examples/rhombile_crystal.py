@@ -23,12 +23,11 @@ seeds) into ``--out``.  Discussed in docs/theory.md.
 from __future__ import annotations
 
 import argparse
-import csv
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
+from _resumable import load_rows, run_and_append
 
 COLUMNS = ("beta", "seed", "cells", "steps", "q", "psi6", "Z", "six_fold", "six_fold_start",
            "n_T1", "G_xy", "G_xy_err", "seconds")
@@ -76,27 +75,16 @@ def main() -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     table = out / "crystal.csv"
-    done = []
-    if table.exists():
-        with table.open() as f:
-            done = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    done = load_rows(table)
     cells = 3 * args.shape[0] * args.shape[1]
     have = {(r["beta"], int(r["seed"]), int(r["cells"]), int(r["steps"])) for r in done}
     todo = [(b, s, args.shape, args.steps, args.average, args.strain, args.relax)
             for b in args.betas for s in args.seeds if (b, s, cells, args.steps) not in have]
-    with table.open("a", newline="") as f, ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        writer = csv.DictWriter(f, fieldnames=COLUMNS)
-        if not done:
-            writer.writeheader()
-        for future in as_completed([pool.submit(run_point, *job) for job in todo]):
-            row = future.result()
-            writer.writerow(row)
-            f.flush()
-            done.append(row)
-            print(f"beta = {row['beta']:g}, seed {row['seed']}: q = {row['q']:.3f}, psi6 = "
-                  f"{row['psi6']:.3f}, Z = {row['Z']:.3f}, 6-fold {row['six_fold']}/"
-                  f"{row['six_fold_start']}, G_xy = {row['G_xy']:.4f} +- {row['G_xy_err']:.4f} "
-                  f"({row['seconds']:.0f} s)", flush=True)
+    run_and_append(table, COLUMNS, done, args.jobs, run_point, todo, lambda row: (
+        f"beta = {row['beta']:g}, seed {row['seed']}: q = {row['q']:.3f}, psi6 = "
+        f"{row['psi6']:.3f}, Z = {row['Z']:.3f}, 6-fold {row['six_fold']}/"
+        f"{row['six_fold_start']}, G_xy = {row['G_xy']:.4f} +- {row['G_xy_err']:.4f} "
+        f"({row['seconds']:.0f} s)"))
 
     rows = [r for r in done if int(r["cells"]) == cells and int(r["steps"]) == args.steps]
     betas = sorted({r["beta"] for r in rows})

@@ -30,10 +30,10 @@ import argparse
 import csv
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
+from _resumable import load_rows, run_and_append
 
 SERIES = ("q", "psi6", "Z", "k_T1")
 COLUMNS = ("rule", "beta", "cells", "steps", "seed", *[f"{k}_mean" for k in SERIES],
@@ -89,18 +89,6 @@ def _crystal_shape(cells: int) -> tuple[int, int]:
     """Honeycomb shape (nx, ny even) whose rhombile tiling has about ``cells`` cells."""
     n = max(2, int(round(np.sqrt(cells / 3.0))))
     return n, n + n % 2
-
-
-def load_table(path: Path) -> list[dict]:
-    if not path.exists():
-        return []
-    with path.open() as fh:
-        rows = list(csv.DictReader(fh))
-    for row in rows:
-        for key in row:
-            if key != "rule":
-                row[key] = float(row[key])
-    return rows
 
 
 def summarise(rows: list[dict]) -> list[dict]:
@@ -175,29 +163,18 @@ def main() -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     table = out / "study.csv"
-    rows = load_table(table)
+    rows = load_rows(table, text_columns=("rule",))
     done = {(r["rule"], round(r["beta"], 6), int(r["seed"])) for r in rows}
     todo = [(rule, beta, seed) for seed in args.seeds for rule in args.rules for beta in args.betas
             if (rule, round(beta, 6), seed) not in done]
     todo.sort(key=lambda p: -p[1])  # the slow, flowing points first
-    new_file = not table.exists()
-    with table.open("a", newline="") as fh, ProcessPoolExecutor(args.workers) as pool:
-        writer = csv.DictWriter(fh, fieldnames=COLUMNS)
-        if new_file:
-            writer.writeheader()
-            fh.flush()
-        futures = [pool.submit(run_point, rule, beta, args.cells, args.steps, seed,
-                               args.record_every, args.average, str(out),
-                               abs(beta - args.snapshot_beta) < 1e-9 and seed == args.seeds[0])
-                   for rule, beta, seed in todo]
-        for k, future in enumerate(as_completed(futures), 1):
-            row = future.result()
-            writer.writerow(row)
-            fh.flush()
-            rows.append(row)
-            print(f"[{k}/{len(todo)}] {row['rule']:12s} beta={row['beta']:.3f} seed={row['seed']}  "
-                  + "  ".join(f"{s}={row[f'{s}_mean']:.4g}" for s in SERIES)
-                  + f"  flips/step={row['flips_per_step']:.3g}  ({row['seconds']} s)", flush=True)
+    jobs = [(rule, beta, args.cells, args.steps, seed, args.record_every, args.average, str(out),
+             abs(beta - args.snapshot_beta) < 1e-9 and seed == args.seeds[0])
+            for rule, beta, seed in todo]
+    run_and_append(table, COLUMNS, rows, args.workers, run_point, jobs, lambda row: (
+        f"{row['rule']:12s} beta={row['beta']:.3f} seed={row['seed']}  "
+        + "  ".join(f"{s}={row[f'{s}_mean']:.4g}" for s in SERIES)
+        + f"  flips/step={row['flips_per_step']:.3g}  ({row['seconds']} s)"))
     summary = summarise(rows)
     with (out / "summary.csv").open("w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(summary[0]))

@@ -24,12 +24,11 @@ per N) into ``--out``.  Discussed in docs/theory.md.
 from __future__ import annotations
 
 import argparse
-import csv
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
+from _resumable import load_rows, run_and_append
 
 COLUMNS = ("cells", "beta", "seed", "steps", "k_T1", "q", "Z", "n_T1", "seconds")
 DEFAULT_BETAS = (0.0, 0.0005, 0.001, 0.002, 0.005, 0.01, 0.02, 0.05)
@@ -68,26 +67,14 @@ def main() -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     table = out / "thresholdless.csv"
-    done = []
-    if table.exists():
-        with table.open() as f:
-            done = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    done = load_rows(table)
     have = {(int(r["cells"]), r["beta"], int(r["seed"]), int(r["steps"])) for r in done}
     todo = [(n, b, s, args.steps, args.average, args.p0, args.t1_rule)
             for n in args.cells for b in args.betas
             for s in args.seeds if (n, b, s, args.steps) not in have]
-    with table.open("a", newline="") as f, ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        writer = csv.DictWriter(f, fieldnames=COLUMNS)
-        if not done:
-            writer.writeheader()
-        for future in as_completed([pool.submit(run_point, *job) for job in todo]):
-            row = future.result()
-            writer.writerow(row)
-            f.flush()
-            done.append(row)
-            print(f"N = {row['cells']}, beta = {row['beta']:g}, seed {row['seed']}: k_T1 = "
-                  f"{row['k_T1']:.2e}, q = {row['q']:.3f}, Z = {row['Z']:.3f} "
-                  f"({row['seconds']:.0f} s)", flush=True)
+    run_and_append(table, COLUMNS, done, args.jobs, run_point, todo, lambda row: (
+        f"N = {row['cells']}, beta = {row['beta']:g}, seed {row['seed']}: k_T1 = "
+        f"{row['k_T1']:.2e}, q = {row['q']:.3f}, Z = {row['Z']:.3f} ({row['seconds']:.0f} s)"))
 
     rows = [r for r in done if r["steps"] == args.steps and int(r["cells"]) in args.cells]
     from matplotlib.figure import Figure
