@@ -330,7 +330,7 @@ def run_activity_ramp(config: RunConfig, out, beta_start: float | None = None,
     parameter and ``out`` are checked before any work."""
     given = {"beta_start": beta_start, "beta_end": beta_end, "dbeta": dbeta,
              "t_relax": t_relax, "kick": kick}
-    values = defaults.activity_ramp_defaults(builder(config.init).n_cells is not None)
+    values = defaults.activity_ramp_defaults(builder(config.init).small_system)
     values.update({k: v for k, v in given.items() if v is not None})
     betas = activity_betas(values["beta_start"], values["beta_end"], values["dbeta"])
     relax_steps = _protocol_steps("t_relax", values["t_relax"], config.dt)

@@ -62,7 +62,7 @@ def cmd_activity_ramp(args) -> int:
     else:
         config = run_config(args)
         given = config_values(args)
-        sparse = (builder(config.init).n_cells is not None and "record_every" not in given
+        sparse = (builder(config.init).small_system and "record_every" not in given
                   and "frame_every" not in given)
         result = run_activity_ramp(config, args.out, progress=progress,
                                    overwrite=args.overwrite, log=print, sparse_records=sparse,

@@ -72,7 +72,7 @@ def add_parsers(sub) -> dict:
     p.add_argument("--defects", default=None,
                    help="netCDF file of the topological defects and their defect-centred "
                         "flow and T1 maps (vertexflow.analysis.analyze_defects; default: "
-                        "--out with _defects.nc for .h5)")
+                        "beside --out, its name ending in _defects.nc, e.g. analysis_defects.nc)")
     p.add_argument("--no-defects", dest="no_defects", action="store_true",
                    help="do not look for defects")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out file")

@@ -44,6 +44,12 @@ class Builder:
     default: int = N_CELLS
 
     @property
+    def small_system(self) -> bool:
+        """Whether this is a small system of a fixed number of cells (one cell, four
+        cells): its activity ramp is that of Movies S4-S5."""
+        return self.n_cells is not None
+
+    @property
     def default_cells(self) -> int:
         return self.default if self.n_cells is None else self.n_cells
 
