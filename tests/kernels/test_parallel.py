@@ -111,21 +111,22 @@ def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
         g = model.geometry(tissue)
         edges = tissue.edges
         eligible = np.zeros(tissue.n_half_edges, np.int8)
-        args = (tissue.box.vector, T1_RULES[rule], 0.15, 0.2)
+        rule_args = (T1_RULES[rule], 0.15, 0.2)
         extra = (NO_DECISIONS, NO_DECISIONS)
         if precomputed:
             decisions = np.empty(edges.shape[0], np.int8)
-            parallel.trial_decisions(tissue.positions, tissue.he_src, tissue.he_tgt,
-                                     tissue.he_cell, tissue.he_next, tissue.he_prev,
-                                     tissue.he_twin, edges, eligible, *args, model.vector,
-                                     g.edge_len, g.area, g.perimeter, g.q_edge, decisions)
+            parallel.trial_decisions(tissue.he_cell, tissue.he_next, tissue.he_prev,
+                                     tissue.he_twin, edges, eligible, *rule_args, model.vector,
+                                     g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter,
+                                     g.q_edge, decisions)
             assert (decisions == 1).sum() > 5 and (decisions == 0).sum() > 5
             touched = np.zeros(tissue.n_cells, np.int8)
             extra = (decisions, touched)
         log = (np.zeros(1000, np.int64), np.zeros((1000, 4), np.int64), np.zeros((1000, 2)))
         n, bad = t1_sweep(tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_cell,
                           tissue.he_next, tissue.he_prev, tissue.he_twin, tissue.cell_he, edges,
-                          eligible, *args, model.vector, model.shape_code, g.edge_vec,
+                          eligible, tissue.box.vector, *rule_args, model.vector,
+                          model.shape_code, g.edge_vec,
                           g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge, g.q_active,
                           g.centre, *log, 0, *extra)
         if precomputed:

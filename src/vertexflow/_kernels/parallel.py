@@ -134,8 +134,8 @@ def forces_parallel(he_cell, he_prev, he_twin, edges, edge_vec, edge_inv, area, 
 
 
 @njit(cache=True, error_model="numpy")
-def _decide(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, eligible, box, rule,
-            new_length, model, area, perimeter, q_edge, h):
+def _decide(he_cell, he_next, he_prev, he_twin, eligible, rule, new_length, inv_length, model,
+            edge_vec, edge_len, edge_inv, area, perimeter, q_edge, h):
     """The in-place trial of the short edge ``h``: 1 keep, 0 reject, -1 not eligible.
     A compiled call of its own: numba's parfor passes reject the trial inlined."""
     if eligible[h] == UNKNOWN:
@@ -143,25 +143,26 @@ def _decide(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, eligi
     if eligible[h] == INELIGIBLE:
         return -1
     c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
-    return 1 if _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, rule,
-                                h, new_length, model, area, perimeter, q_edge, c1, c2, c3,
-                                c4) else 0
+    return 1 if _trial_in_place(he_next, he_prev, he_twin, rule, h, new_length, inv_length, model,
+                                edge_vec, edge_len, edge_inv, area, perimeter, q_edge, c1, c2,
+                                c3, c4) else 0
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def trial_decisions(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, edges,
-                    eligible, box, rule, threshold, new_length, params, edge_len, area,
-                    perimeter, q_edge, decisions):
+def trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, threshold,
+                    new_length, params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
+                    decisions):
     """Fill ``decisions`` (int8, one per entry of ``edges``) with the in-place trial of
     every eligible edge shorter than ``threshold`` (1 keep, 0 reject, -1 not a
     candidate), on the current state; fills the eligibility memo as the sweep would."""
     model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
+    inv_length = 1.0 / new_length
     for k in prange(edges.shape[0]):
         decision = -1
         if edge_len[edges[k]] < threshold:
-            decision = _decide(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
-                               eligible, box, rule, new_length, model, area, perimeter, q_edge,
-                               edges[k])
+            decision = _decide(he_cell, he_next, he_prev, he_twin, eligible, rule, new_length,
+                               inv_length, model, edge_vec, edge_len, edge_inv, area, perimeter,
+                               q_edge, edges[k])
         decisions[k] = decision
 
 
@@ -206,9 +207,9 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
         if n_short > 0:
             n_before = n_logged
             if trials:
-                trial_decisions(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
-                                edges, eligible, box, t1_rule, t1_threshold, t1_new_length,
-                                params, edge_len, area, perimeter, q_edge, decisions)
+                trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, t1_rule,
+                                t1_threshold, t1_new_length, params, edge_vec, edge_len,
+                                edge_inv, area, perimeter, q_edge, decisions)
             else:
                 decisions[:] = -1
             n_logged, bad = t1_step(positions, he_src, he_tgt, he_cell, he_next, he_prev,

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .box import min_image, wrap
+from .box import wrap
 from .forces import A0, BETA, K_A, K_P, P0
 from .geometry import update_cell, update_edge
 
@@ -78,50 +78,30 @@ def can_flip(he_cell, he_next, he_prev, he_twin, h):
     return _n_sides(he_next, h) > 3 and _n_sides(he_next, t) > 3
 
 
-def _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2):
-    """Midpoint ``(mx, my)`` of the edge a -> b and the unit vector ``(px, py)`` along
-    which a flip places vertex a (b goes the other way): the edge turned by +90 degrees,
-    i.e. towards C1, checked against the side of C1 seen from the neighbours,
-    ``(x + z) - (y + w)`` relative to the midpoint (``p1, n1`` and ``p2, n2`` are the
-    half-edges before and after h in C1 and its twin in C2).  Returns
-    ``(mx, my, px, py, x, z, w, y, a, b)`` with the six points as minimum-image offsets
-    ``(dx, dy)`` from the midpoint.
+@njit(cache=True, error_model="numpy")
+def _flip_frame(e, e_xa, e_bz, e_wb, e_ay, length, inv):
+    """The unit vector ``(px, py)`` along which a flip of the edge a -> b places vertex a
+    (b goes the other way), and the six points x, z, w, y, a, b as offsets ``(dx, dy)``
+    from the edge midpoint, from the vectors of the edge (``e``, its length and inverse
+    length) and of the edges x -> a, b -> z, w -> b and a -> y (the half-edges before and
+    after h in C1 and its twin in C2).  Returns ``(px, py, x, z, w, y, a, b)``.
 
-    The points are taken in one loop so that :func:`min_image` is inlined twice, not
-    seven times: numba's inlining costs about 0.1 s of compilation per call site."""
-    dx, dy = min_image(positions[b, 0] - positions[a, 0], positions[b, 1] - positions[a, 1], box)
-    mx = positions[a, 0] + 0.5 * dx
-    my = positions[a, 1] + 0.5 * dy
-    x, z, w, y = he_src[p1], he_tgt[n1], he_src[p2], he_tgt[n2]
-    sx = 0.0
-    sy = 0.0
-    ox = oz = ow = oy = oa = ob = (0.0, 0.0)
-    for k in range(6):
-        v = x if k == 0 else (z if k == 1 else (w if k == 2 else (y if k == 3 else (
-            a if k == 4 else b))))
-        o = min_image(positions[v, 0] - mx, positions[v, 1] - my, box)
-        if k == 0:
-            ox = o
-        elif k == 1:
-            oz = o
-        elif k == 2:
-            ow = o
-        elif k == 3:
-            oy = o
-        elif k == 4:
-            oa = o
-        else:
-            ob = o
-        if k < 2:
-            sx += o[0]
-            sy += o[1]
-        elif k < 4:
-            sx -= o[0]
-            sy -= o[1]
-    length = np.sqrt(dx * dx + dy * dy)
+    ``p`` is the edge turned by +90 degrees, i.e. towards C1, checked against the side of
+    C1 seen from the neighbours, ``(x + z) - (y + w)``.  Everything follows from the
+    stored edge vectors (the minimum images of the geometry pass), so the frame takes no
+    square root, division or periodic image: a = -e/2, b = e/2, x = a - e(x -> a),
+    z = b + e(b -> z), w = b - e(w -> b), y = a + e(a -> y)."""
+    hx = 0.5 * e[0]
+    hy = 0.5 * e[1]
+    x = (-hx - e_xa[0], -hy - e_xa[1])
+    z = (hx + e_bz[0], hy + e_bz[1])
+    w = (hx - e_wb[0], hy - e_wb[1])
+    y = (-hx + e_ay[0], -hy + e_ay[1])
+    sx = (x[0] + z[0]) - (y[0] + w[0])
+    sy = (x[1] + z[1]) - (y[1] + w[1])
     if length > 0.0:
-        px = -dy / length
-        py = dx / length
+        px = -e[1] * inv
+        py = e[0] * inv
         if px * sx + py * sy < 0.0:  # the edge has turned through zero length
             px = -px
             py = -py
@@ -129,24 +109,23 @@ def _flip_frame(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2):
         norm = np.sqrt(sx * sx + sy * sy)
         px = sx / norm
         py = sy / norm
-    return mx, my, px, py, ox, oz, ow, oy, oa, ob
+    return px, py, x, z, w, y, (-hx, -hy), (hx, hy)
 
 
-#: :func:`_flip_frame` inlined by numba, for the trial of every candidate (the hot path) ...
-_flip_frame_inline = njit(cache=True, inline="always", error_model="numpy")(_flip_frame)
-#: ... and called, for the flips made (rare): numba's inlining of this function costs
-#: about 2 s of compilation per call site.
-_flip_frame_call = njit(cache=True, error_model="numpy")(_flip_frame)
+@njit(cache=True, inline="always", error_model="numpy")
+def _vector(edge_vec, g):
+    return edge_vec[g, 0], edge_vec[g, 1]
 
 
 @njit(cache=True, error_model="numpy")
 def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he,
-              box, h, new_length):
+              box, edge_vec, edge_len, edge_inv, h, new_length):
     """Flip the edge of half-edge ``h`` (no eligibility check: see :func:`can_flip`).
 
-    The edge is rotated by +90 degrees about its midpoint (vertex a moves towards C1)
-    and given length ``new_length``; both vertices are wrapped into the box.
-    Returns the midpoint ``(x, y)``.
+    The edge is rotated by +90 degrees about its midpoint (vertex a moves towards C1,
+    :func:`_flip_frame`) and given length ``new_length``; both vertices are wrapped into
+    the box.  ``edge_vec``, ``edge_len`` and ``edge_inv`` must be current for h and the
+    four edges at its ends (they are read, not updated).  Returns the midpoint ``(x, y)``.
     """
     t = he_twin[h]
     a = he_src[h]
@@ -164,9 +143,13 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     c3 = he_cell[v]
     c4 = he_cell[s]
     # geometry: rotate the edge about its midpoint, vertex a towards C1
-    mx, my, px, py = _flip_frame_call(positions, he_src, he_tgt, box, a, b, p1, n1, p2, n2)[:4]
+    px, py = _flip_frame(_vector(edge_vec, h), _vector(edge_vec, p1), _vector(edge_vec, n1),
+                         _vector(edge_vec, p2), _vector(edge_vec, n2), edge_len[h],
+                         edge_inv[h])[:2]
+    mx = positions[a, 0] + 0.5 * edge_vec[h, 0]
+    my = positions[a, 1] + 0.5 * edge_vec[h, 1]
     half = 0.5 * new_length
-    for k in range(3):  # one inlined wrap (see _flip_frame)
+    for k in range(3):  # one inlined wrap
         if k == 0:
             qx, qy = mx + half * px, my + half * py
         elif k == 1:
@@ -354,18 +337,29 @@ def _restore_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimete
 
 @njit(cache=True, error_model="numpy")
 def _segment(x0, y0, x1, y1):
-    """Shoelace term ``r0 x r1``, length and edge-tensor terms ``(e_x^2, e_x e_y)/l`` of
-    the segment r0 -> r1.  Those of r1 -> r0 are exactly ``(-r0 x r1, l, ...)``: IEEE
-    subtraction is antisymmetric, so a reversed segment needs no second evaluation."""
+    """Shoelace term ``r0 x r1``, length, edge-tensor terms ``(e_x^2, e_x e_y)/l`` and
+    inverse length of the new segment r0 -> r1, taken as the geometry pass takes them
+    (one square root, one division).  Those of r1 -> r0 are exactly ``(-r0 x r1, l,
+    ...)``: IEEE subtraction is antisymmetric, so a reversed segment needs no second
+    evaluation."""
     ex = x1 - x0
     ey = y1 - y0
     length = np.sqrt(ex * ex + ey * ey)
-    return x0 * y1 - x1 * y0, length, ex * ex / length, ex * ey / length
+    inv = 1.0 / length
+    return x0 * y1 - x1 * y0, length, ex * ex * inv, ex * ey * inv, inv
+
+
+@njit(cache=True, error_model="numpy")
+def _stored_segment(r0, r1, ex, ey, length, inv):
+    """The path sums (shoelace, length, S_xx, S_xy) of :func:`_segment` for an existing
+    edge r0 -> r1 from its stored vector ``(ex, ey)``, length and inverse length: the very
+    terms the cell's sums were built from."""
+    return r0[0] * r1[1] - r1[0] * r0[1], length, ex * ex * inv, ex * ey * inv
 
 
 @njit(cache=True, error_model="numpy")
 def _reversed(seg):
-    """The sums of :func:`_segment` for the segment run backwards."""
+    """The path sums (shoelace, length, S_xx, S_xy) of a segment run backwards."""
     return -seg[0], seg[1], seg[2], seg[3]
 
 
@@ -388,7 +382,8 @@ def _changed_cell(cell, old, new):
     p = cell[1] + new[1] - old[1]
     sxx = (cell[2] + 0.5) * cell[1] + new[2] - old[2]
     sxy = cell[3] * cell[1] + new[3] - old[3]
-    return a, p, sxx / p - 0.5, sxy / p
+    inv_p = 1.0 / p
+    return a, p, sxx * inv_p - 0.5, sxy * inv_p
 
 
 @njit(cache=True, error_model="numpy")
@@ -452,24 +447,20 @@ def _local_energy(area, perimeter, model, cells):
 
 
 @njit(cache=True, error_model="numpy")
-def _keeps_flip(rule, length, model, px, py, x, z, w, y, ra, rb, cell1, cell2, cell3, cell4):
-    """The decision of :func:`_trial_in_place` from scalars: the flip direction ``(px,
-    py)``, the points x, z, w, y, a, b relative to the edge midpoint and the four cells as
-    (A, P, Q_xx, Q_xy).  It takes no arrays, so it compiles on its own and LLVM inlines it
-    (numba's own inlining of this much code costs seconds of compilation)."""
+def _keeps_flip(rule, length, inv_length, model, inputs):
+    """The decision of :func:`_trial_in_place` from the scalars of :func:`_trial_inputs`
+    and the new edge length and its inverse.  It takes no arrays, so it compiles on its
+    own and LLVM inlines it (numba's own inlining of this much code costs seconds of
+    compilation)."""
+    px, py, x, z, w, y, xa, ab, bz, wb, ay, cell1, cell2, cell3, cell4 = inputs
     half = 0.5 * length
     a2 = (half * px, half * py)
     b2 = (-half * px, -half * py)
-    xa = _segment(x[0], x[1], ra[0], ra[1])
-    ab = _segment(ra[0], ra[1], rb[0], rb[1])
-    bz = _segment(rb[0], rb[1], z[0], z[1])
-    wb = _segment(w[0], w[1], rb[0], rb[1])
-    ay = _segment(ra[0], ra[1], y[0], y[1])
     xa2 = _segment(x[0], x[1], a2[0], a2[1])
     a2z = _segment(a2[0], a2[1], z[0], z[1])
     wb2 = _segment(w[0], w[1], b2[0], b2[1])
     b2y = _segment(b2[0], b2[1], y[0], y[1])
-    b2a2 = _segment(b2[0], b2[1], a2[0], a2[1])
+    b2a2 = _stored_segment(b2, a2, a2[0] - b2[0], a2[1] - b2[1], length, inv_length)
     # (old path, new path) of C1..C4
     n1 = _changed_cell(cell1, _add(_add(_add(_EMPTY, xa), ab), bz), _add(_add(_EMPTY, xa2), a2z))
     n2 = _changed_cell(cell2, _add(_add(_add(_EMPTY, wb), _reversed(ab)), ay),
@@ -493,41 +484,68 @@ def _keeps_flip(rule, length, model, px, py, x, z, w, y, ra, rb, cell1, cell2, c
     s2 = _cell_load(model, n2)
     s3 = _cell_load(model, n3)
     s4 = _cell_load(model, n4)
-    inv_ab = 1.0 / b2a2[1]
-    fax, fay = _edge_pull(0.0, 0.0, s3, s1, x[0] - a2[0], x[1] - a2[1], 1.0 / xa2[1])
-    fax, fay = _edge_pull(fax, fay, s1, s4, z[0] - a2[0], z[1] - a2[1], 1.0 / a2z[1])
-    fax, fay = _edge_pull(fax, fay, s4, s3, b2[0] - a2[0], b2[1] - a2[1], inv_ab)
-    fbx, fby = _edge_pull(0.0, 0.0, s2, s3, y[0] - b2[0], y[1] - b2[1], 1.0 / b2y[1])
-    fbx, fby = _edge_pull(fbx, fby, s4, s2, w[0] - b2[0], w[1] - b2[1], 1.0 / wb2[1])
-    fbx, fby = _edge_pull(fbx, fby, s3, s4, a2[0] - b2[0], a2[1] - b2[1], inv_ab)
+    fax, fay = _edge_pull(0.0, 0.0, s3, s1, x[0] - a2[0], x[1] - a2[1], xa2[4])
+    fax, fay = _edge_pull(fax, fay, s1, s4, z[0] - a2[0], z[1] - a2[1], a2z[4])
+    fax, fay = _edge_pull(fax, fay, s4, s3, b2[0] - a2[0], b2[1] - a2[1], inv_length)
+    fbx, fby = _edge_pull(0.0, 0.0, s2, s3, y[0] - b2[0], y[1] - b2[1], b2y[4])
+    fbx, fby = _edge_pull(fbx, fby, s4, s2, w[0] - b2[0], w[1] - b2[1], wb2[4])
+    fbx, fby = _edge_pull(fbx, fby, s3, s4, a2[0] - b2[0], a2[1] - b2[1], inv_length)
     return (fbx - fax) * (b2[0] - a2[0]) + (fby - fay) * (b2[1] - a2[1]) > 0.0
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin, box, rule, h, length,
-                    model, area, perimeter, q_edge, c1, c2, c3, c4):
-    """Whether ``rule`` (lengthening or energy) keeps the flip of ``h`` to ``length``,
-    for the edge shape tensor, computed without touching the mesh.
+def _trial_inputs(he_next, he_prev, he_twin, h, edge_vec, edge_len, edge_inv, area, perimeter,
+                  q_edge, c1, c2, c3, c4):
+    """Everything the trial of a flip of ``h`` reads from the mesh, as the tuple
+    ``(px, py, x, z, w, y, xa, ab, bz, wb, ay, cell1, cell2, cell3, cell4)``: the flip
+    direction and the points relative to the edge midpoint (:func:`_flip_frame`), the
+    path sums of the five old segments x -> a, a -> b, b -> z, w -> b, a -> y
+    (:func:`_stored_segment`) and the four cells C1..C4 as (A, P, Q_xx, Q_xy)."""
+    t = he_twin[h]
+    p1 = he_prev[h]
+    n1 = he_next[h]
+    p2 = he_prev[t]
+    n2 = he_next[t]
+    # every load first: numba leaves reference counting in inlined code that indexes an
+    # array inside a branch, which costs more than the trial itself
+    e = _vector(edge_vec, h)
+    e_xa = _vector(edge_vec, p1)
+    e_bz = _vector(edge_vec, n1)
+    e_wb = _vector(edge_vec, p2)
+    e_ay = _vector(edge_vec, n2)
+    px, py, x, z, w, y, ra, rb = _flip_frame(e, e_xa, e_bz, e_wb, e_ay, edge_len[h], edge_inv[h])
+    return (px, py, x, z, w, y,
+            _stored_segment(x, ra, e_xa[0], e_xa[1], edge_len[p1], edge_inv[p1]),
+            _stored_segment(ra, rb, e[0], e[1], edge_len[h], edge_inv[h]),
+            _stored_segment(rb, z, e_bz[0], e_bz[1], edge_len[n1], edge_inv[n1]),
+            _stored_segment(w, rb, e_wb[0], e_wb[1], edge_len[p2], edge_inv[p2]),
+            _stored_segment(ra, y, e_ay[0], e_ay[1], edge_len[n2], edge_inv[n2]),
+            (area[c1], perimeter[c1], q_edge[c1, 0], q_edge[c1, 1]),
+            (area[c2], perimeter[c2], q_edge[c2, 0], q_edge[c2, 1]),
+            (area[c3], perimeter[c3], q_edge[c3, 0], q_edge[c3, 1]),
+            (area[c4], perimeter[c4], q_edge[c4, 0], q_edge[c4, 1]))
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _trial_in_place(he_next, he_prev, he_twin, rule, h, length, inv_length, model, edge_vec,
+                    edge_len, edge_inv, area, perimeter, q_edge, c1, c2, c3, c4):
+    """Whether ``rule`` (lengthening or energy) keeps the flip of ``h`` to ``length``
+    (``inv_length`` its inverse), for the edge shape tensor, computed without touching
+    the mesh.
 
     The flip changes four boundary paths (vertex a moves to ``a' = m + (length/2) p``,
     b to ``b' = m - (length/2) p``; see the figure of the module docstring):
     C1 ``x a b z -> x a' z``, C2 ``w b a y -> w b' y``, C3 ``y a x -> y b' a' x`` and
     C4 ``z b w -> z a' b' w``.  The new areas, perimeters and edge tensors of the four
-    cells follow from the old ones and the segment sums of the old and new paths (ten
-    distinct segments, each evaluated once); the forces on a' and b' from the three edges
-    at each (:func:`_keeps_flip`).  Gives the same answer as making the flip and measuring
-    (:func:`t1_sweep` does that for the inertia shape tensors).
+    cells follow from the old ones and the segment sums of the old paths (the stored
+    edges) and the new ones (four square roots; the new edge has the known length); the
+    forces on a' and b' from the three edges at each (:func:`_keeps_flip`).  Gives the
+    same answer as making the flip and measuring, up to round-off (:func:`t1_sweep` does
+    that for the inertia shape tensors).
     """
-    t = he_twin[h]
-    a = he_src[h]
-    b = he_tgt[h]
-    _, _, px, py, x, z, w, y, ra, rb = _flip_frame_inline(positions, he_src, he_tgt, box, a, b,
-                                                   he_prev[h], he_next[h], he_prev[t], he_next[t])
-    return _keeps_flip(rule, length, model, px, py, x, z, w, y, ra, rb,
-                       (area[c1], perimeter[c1], q_edge[c1, 0], q_edge[c1, 1]),
-                       (area[c2], perimeter[c2], q_edge[c2, 0], q_edge[c2, 1]),
-                       (area[c3], perimeter[c3], q_edge[c3, 0], q_edge[c3, 1]),
-                       (area[c4], perimeter[c4], q_edge[c4, 0], q_edge[c4, 1]))
+    return _keeps_flip(rule, length, inv_length, model,
+                       _trial_inputs(he_next, he_prev, he_twin, h, edge_vec, edge_len, edge_inv,
+                                     area, perimeter, q_edge, c1, c2, c3, c4))
 
 
 @njit(cache=True, error_model="numpy")
@@ -570,6 +588,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     saved_geo = np.empty((N_LOCAL + 4, 6))
     model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
     thr2 = threshold * threshold
+    inv_length = 1.0 / new_length
     bad = -1
     n_start = n_logged
     precomputed = decisions.shape[0] > 0
@@ -605,9 +624,9 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
                     touched[c1] or touched[c2] or touched[c3] or touched[c4]):
                 keep = decisions[k] == 1
             else:
-                keep = _trial_in_place(positions, he_src, he_tgt, he_next, he_prev, he_twin,
-                                       box, rule, h, length, model, area, perimeter, q_edge, c1,
-                                       c2, c3, c4)
+                keep = _trial_in_place(he_next, he_prev, he_twin, rule, h, length, inv_length,
+                                       model, edge_vec, edge_len, edge_inv, area, perimeter,
+                                       q_edge, c1, c2, c3, c4)
             if not keep:
                 continue
             tested = False  # decided: make the flip
@@ -620,7 +639,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
                            q_active, saved_geo)
             e_before = _local_energy(area, perimeter, model, cells)
         mx, my = flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
-                           cell_he, box, h, length)
+                           cell_he, box, edge_vec, edge_len, edge_inv, h, length)
         flip_bad = _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box,
                                  shape_code, local, cells, edge_vec, edge_len, edge_inv, area,
                                  perimeter, q_edge, q_active, centre)

@@ -58,6 +58,7 @@ from .._kernels.t1 import (DOUBLE, ENERGY, FIXED, LENGTHENING, LOG_CELLS, NO_DEC
                            flip_edge, t1_cells, t1_sweep)
 from ..defaults import DEFAULT_T1_RULE, T1_NEW_LENGTH_FACTOR, T1_THRESHOLD
 from ..errors import ParameterError
+from ..mesh import compute_geometry
 from ..validation import lookup
 
 #: The T1 rules (see the module docstring) and the integer codes the kernels use.
@@ -124,7 +125,9 @@ def t1_flip(tissue, half_edge: int, new_length: float) -> tuple[int, int, int, i
             "(flippable_edges(tissue) lists the edges that can be flipped)"
         )
     cells = t1_cells(tissue.he_cell, tissue.he_next, tissue.he_prev, tissue.he_twin, h)
-    flip_edge(*_arrays(tissue), tissue.box.vector, h, float(new_length))
+    geom = compute_geometry(tissue)
+    flip_edge(*_arrays(tissue), tissue.box.vector, geom.edge_vec, geom.edge_len, geom.edge_inv, h,
+              float(new_length))
     return tuple(int(c) for c in cells)
 
 
