@@ -9,7 +9,6 @@ import reference as ref
 
 import vertexflow as vf
 from vertexflow import defaults
-from vertexflow._kernels import forces as serial
 from vertexflow._kernels import integrate, parallel
 
 TWO_THREADS = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2,
@@ -122,13 +121,14 @@ def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
             assert (decisions == 1).sum() > 5 and (decisions == 0).sum() > 5
             touched = np.zeros(tissue.n_cells, np.int8)
             extra = (decisions, touched)
-        log = (np.zeros(1000, np.int64), np.zeros((1000, 4), np.int64), np.zeros((1000, 2)))
+        log = (np.zeros(1000, np.int64), np.zeros((1000, 4), np.int64), np.zeros((1000, 2)),
+               np.zeros(1000, np.int64))
         n, bad = t1_sweep(tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_cell,
                           tissue.he_next, tissue.he_prev, tissue.he_twin, tissue.cell_he, edges,
                           eligible, tissue.box.vector, *rule_args, model.vector,
                           model.shape_code, g.edge_vec,
                           g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge, g.q_active,
-                          g.centre, *log, 0, *extra)
+                          g.centre, *log, 0, 0, *extra)
         if precomputed:
             assert not touched.any()
         results.append((n, tissue.positions, tissue.halfedge_table(), g.area, log[1][:n]))

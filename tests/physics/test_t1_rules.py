@@ -189,14 +189,15 @@ def test_sweep_leaves_the_geometry_of_the_final_mesh(rule, shape_tensor):
     model = vf.VertexModel(beta=0.3, shape_tensor=shape_tensor)
     tissue = vf.voronoi(80, seed=6)
     geom = model.geometry(tissue)
-    log = (np.zeros(500, np.int64), np.zeros((500, 4), np.int64), np.zeros((500, 2)))
+    log = (np.zeros(500, np.int64), np.zeros((500, 4), np.int64), np.zeros((500, 2)),
+           np.zeros(500, np.int64))
     n, bad = t1_sweep(tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_cell,
                       tissue.he_next, tissue.he_prev, tissue.he_twin, tissue.cell_he,
                       tissue.edges[::4].copy(), np.zeros(tissue.n_half_edges, np.int8),
                       tissue.box.vector, T1_RULES[rule], 0.15, 0.015,
                       model.vector, model.shape_code, geom.edge_vec, geom.edge_len,
                       geom.edge_inv, geom.area, geom.perimeter, geom.q_edge, geom.q_active,
-                      geom.centre, *log, 0, NO_DECISIONS, NO_DECISIONS)
+                      geom.centre, *log, 0, 0, NO_DECISIONS, NO_DECISIONS)
     assert n > 0
     tissue.validate()
     full = model.geometry(tissue)

@@ -8,7 +8,7 @@ from numba import njit
 
 from .box import min_image
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _mid_offset(points, offsets, centre, k, c):
     """Offset ``mid - r_c`` of the midpoint of the side leaving polygon point ``k`` of
     cell ``c`` from the cell's vertex mean, and the side's squared length."""
@@ -55,15 +55,21 @@ def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, min_bond_le
         # the bond j -> k and its reverse k -> j have the same exp(6 i theta)
         dx = mhx - mtx
         dy = mhy - mty
-        # exp(6 i theta) = (z / |z|)^6 with z = dx + i dy: no trigonometry
+        # exp(6 i theta) = (z / |z|)^6 with z = dx + i dy: no trigonometry (and in real
+        # arithmetic, which numba compiles faster than complex)
         inv = 1.0 / np.sqrt(dx * dx + dy * dy)
-        u = complex(dx * inv, dy * inv)
-        u3 = u * u * u
-        u6 = u3 * u3
-        re[cj] += u6.real
-        im[cj] += u6.imag
-        re[ck] += u6.real
-        im[ck] += u6.imag
+        ux = dx * inv
+        uy = dy * inv
+        u2x = ux * ux - uy * uy
+        u2y = 2.0 * ux * uy
+        u3x = u2x * ux - u2y * uy
+        u3y = u2x * uy + u2y * ux
+        u6x = u3x * u3x - u3y * u3y
+        u6y = 2.0 * u3x * u3y
+        re[cj] += u6x
+        im[cj] += u6y
+        re[ck] += u6x
+        im[ck] += u6y
         n_bonds[cj] += 1
         n_bonds[ck] += 1
     for c in range(n_cells):

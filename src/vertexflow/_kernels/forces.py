@@ -13,7 +13,7 @@ from numba import njit, uint64
 K_A, A0, K_P, P0, BETA = range(5)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def cell_coefficients(area, perimeter, q_active, params, area_stress, tension, c):
     """Fill row ``c`` of the outputs of :func:`model_cell_coefficients`."""
     pressure = params[K_A] * (area[c] - params[A0])
@@ -31,7 +31,7 @@ def model_cell_coefficients(area, perimeter, q_active, params, area_stress, tens
         cell_coefficients(area, perimeter, q_active, params, area_stress, tension, c)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def edge_force(sxx, sxy, syy, tt, ex, ey, inv):
     """The force of one edge on its ends, as ``(ax, ay, tx, ty)``: the source vertex gets
     ``(ax + tx, ay + ty)``, the target ``(ax - tx, ay - ty)`` (the rule of

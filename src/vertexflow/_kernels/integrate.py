@@ -30,25 +30,6 @@ OK, BAD_CELL, LOG_FULL = 0, 1, 2
 
 
 @njit(cache=True, error_model="numpy")
-def t1_step(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
-            eligible, box, t1_rule, t1_threshold, t1_new_length, params, shape_code, edge_vec,
-            edge_len, edge_inv, area, perimeter, q_edge, q_active, centre, log_edge, log_cells,
-            log_xy, log_step, n_logged, step, decisions, touched):
-    """Stage 2 of a step: the T1 sweep (:func:`~vertexflow._kernels.t1.t1_sweep`, with
-    its precomputed ``decisions``, if any), its flips logged with ``step``.  Returns
-    ``(n_logged, bad)`` as the sweep does."""
-    n_before = n_logged
-    n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
-                             cell_he, edges, eligible, box, t1_rule, t1_threshold, t1_new_length,
-                             params, shape_code, edge_vec, edge_len, edge_inv, area, perimeter,
-                             q_edge, q_active, centre, log_edge, log_cells, log_xy, n_logged,
-                             decisions, touched)
-    for j in range(n_before, n_logged):
-        log_step[j] = step
-    return n_logged, bad
-
-
-@njit(cache=True, error_model="numpy")
 def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges, box,
             params, shape_code, dt_over_gamma, strain_step, n_steps, t1_rule, t1_threshold,
             t1_new_length,
@@ -80,12 +61,12 @@ def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_
         if bad >= 0:
             return k, BAD_CELL, bad, n_logged
         if n_short > 0:
-            n_logged, bad = t1_step(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
-                                    cell_he, edges, eligible, box, t1_rule, t1_threshold,
-                                    t1_new_length, params, shape_code, edge_vec, edge_len,
-                                    edge_inv, area, perimeter, q_edge, q_active, centre, log_edge,
-                                    log_cells, log_xy, log_step, n_logged, first_step + k,
-                                    no_decisions, no_decisions)
+            n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
+                                     cell_he, edges, eligible, box, t1_rule, t1_threshold,
+                                     t1_new_length, params, shape_code, edge_vec, edge_len,
+                                     edge_inv, area, perimeter, q_edge, q_active, centre, log_edge,
+                                     log_cells, log_xy, log_step, n_logged, first_step + k,
+                                     no_decisions, no_decisions)
             if bad >= 0:
                 return k, BAD_CELL, bad, n_logged
         model_cell_coefficients(area, perimeter, q_active, params, area_stress, tension)

@@ -32,9 +32,9 @@ from numba import njit, prange, uint64
 
 from .forces import A0, BETA, K_A, K_P, P0, cell_coefficients, edge_force
 from .geometry import _edge_shape, _inertia_q, update_edge
-from .integrate import BAD_CELL, LOG_FULL, OK, t1_step
+from .integrate import BAD_CELL, LOG_FULL, OK
 from .t1 import (ELIGIBLE, ENERGY, INELIGIBLE, LENGTHENING, UNKNOWN, _trial_in_place, can_flip,
-                 t1_cells)
+                 t1_cells, t1_sweep)
 
 # numba inlines these into the parallel loops (LLVM does not inline calls there, and a
 # call per edge or cell passing arrays costs more than the work)
@@ -212,12 +212,12 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
                                 edge_inv, area, perimeter, q_edge, decisions)
             else:
                 decisions[:] = -1
-            n_logged, bad = t1_step(positions, he_src, he_tgt, he_cell, he_next, he_prev,
-                                    he_twin, cell_he, edges, eligible, box, t1_rule,
-                                    t1_threshold, t1_new_length, params, shape_code, edge_vec,
-                                    edge_len, edge_inv, area, perimeter, q_edge, q_active,
-                                    centre, log_edge, log_cells, log_xy, log_step, n_logged,
-                                    first_step + k, decisions, touched)
+            n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev,
+                                     he_twin, cell_he, edges, eligible, box, t1_rule,
+                                     t1_threshold, t1_new_length, params, shape_code, edge_vec,
+                                     edge_len, edge_inv, area, perimeter, q_edge, q_active,
+                                     centre, log_edge, log_cells, log_xy, log_step, n_logged,
+                                     first_step + k, decisions, touched)
             if n_logged > n_before:  # flips change which half-edges leave their vertices
                 outgoing_half_edges(he_src, vert_he)
             if bad >= 0:

@@ -5,7 +5,7 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
 from .box import wrap
 from .forces import A0, BETA, K_A, K_P, P0
@@ -45,7 +45,7 @@ def _n_sides(he_next, h):
     return n
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _smallest_in_cycle(he_next, h):
     """The smallest half-edge index of the ``next``-cycle through ``h``."""
     best = h
@@ -78,7 +78,7 @@ def can_flip(he_cell, he_next, he_prev, he_twin, h):
     return _n_sides(he_next, h) > 3 and _n_sides(he_next, t) > 3
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _flip_frame(e, e_xa, e_bz, e_wb, e_ay, length, inv):
     """The unit vector ``(px, py)`` along which a flip of the edge a -> b places vertex a
     (b goes the other way), and the six points x, z, w, y, a, b as offsets ``(dx, dy)``
@@ -200,7 +200,7 @@ NO_DECISIONS = np.zeros(0, dtype=np.int8)
 UNKNOWN, ELIGIBLE, INELIGIBLE = 0, 1, 2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _forget_eligibility(he_next, he_twin, cell_he, cells, eligible):
     """Mark unknown the eligibility of every edge of the four ``cells`` of a flip just made.
 
@@ -222,7 +222,7 @@ def _forget_eligibility(he_next, he_twin, cell_he, cells, eligible):
 N_LOCAL = 10
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _local_half_edges(he_next, he_prev, he_twin, h, out):
     """Fill ``out`` (N_LOCAL,) with every half-edge whose src, tgt, cell, next or prev a
     flip of ``h`` may change: h, its twin, their neighbours in C1 and C2 and the twins
@@ -240,10 +240,14 @@ def _local_half_edges(he_next, he_prev, he_twin, h, out):
     out[9] = he_twin[out[5]]
 
 
-@njit(cache=True, error_model="numpy")
-def _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
-          saved_he, saved_cell, saved_pos):
-    """Copy the mesh entries a flip changes, so that :func:`_restore` undoes it exactly."""
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells, edge_vec,
+          edge_len, edge_inv, area, perimeter, q_edge, q_active, saved_he, saved_cell,
+          saved_pos, saved_geo):
+    """Copy the mesh entries a flip changes and the geometry :func:`_refresh_flip`
+    overwrites (``saved_geo``, (N_LOCAL + 4, 6)), so that :func:`_restore` undoes both
+    exactly.  (One function, not one for the mesh and one for the geometry: every
+    compiled function costs about 0.15 s of a cold start.)"""
     for k in range(N_LOCAL):
         g = local[k]
         saved_he[k, 0] = he_src[g]
@@ -257,11 +261,27 @@ def _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, 
         v = he_src[local[k]]
         saved_pos[k, 0] = positions[v, 0]
         saved_pos[k, 1] = positions[v, 1]
+    for k in range(N_LOCAL):
+        g = local[k]
+        saved_geo[k, 0] = edge_vec[g, 0]
+        saved_geo[k, 1] = edge_vec[g, 1]
+        saved_geo[k, 2] = edge_len[g]
+        saved_geo[k, 3] = edge_inv[g]
+    for k in range(4):
+        c = cells[k]
+        r = N_LOCAL + k
+        saved_geo[r, 0] = area[c]
+        saved_geo[r, 1] = perimeter[c]
+        saved_geo[r, 2] = q_edge[c, 0]
+        saved_geo[r, 3] = q_edge[c, 1]
+        saved_geo[r, 4] = q_active[c, 0]
+        saved_geo[r, 5] = q_active[c, 1]
 
 
-@njit(cache=True, error_model="numpy")
-def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
-             saved_he, saved_cell, saved_pos):
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells, edge_vec,
+             edge_len, edge_inv, area, perimeter, q_edge, q_active, saved_he, saved_cell,
+             saved_pos, saved_geo):
     for k in range(N_LOCAL):
         g = local[k]
         he_src[g] = saved_he[k, 0]
@@ -275,16 +295,32 @@ def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, loca
         v = he_src[local[k]]
         positions[v, 0] = saved_pos[k, 0]
         positions[v, 1] = saved_pos[k, 1]
+    for k in range(N_LOCAL):
+        g = local[k]
+        edge_vec[g, 0] = saved_geo[k, 0]
+        edge_vec[g, 1] = saved_geo[k, 1]
+        edge_len[g] = saved_geo[k, 2]
+        edge_inv[g] = saved_geo[k, 3]
+    for k in range(4):
+        c = cells[k]
+        r = N_LOCAL + k
+        area[c] = saved_geo[r, 0]
+        perimeter[c] = saved_geo[r, 1]
+        q_edge[c, 0] = saved_geo[r, 2]
+        q_edge[c, 1] = saved_geo[r, 3]
+        q_active[c, 0] = saved_geo[r, 4]
+        q_active[c, 1] = saved_geo[r, 5]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, shape_code, local,
                   cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre):
     """Recompute the geometry a flip (or its undo) changes: the five edges at its two
     vertices (``local[0]`` and ``local[2:6]``, each with its twin) and the four cells.
     Returns the first of the four cells that is inverted or degenerate, or -1."""
     for k in (0, 2, 3, 4, 5):
-        update_edge(positions, he_src, he_tgt, he_twin, local[k], box, edge_vec, edge_len, edge_inv)
+        update_edge(positions, he_src, he_tgt, he_twin, uint64(local[k]), box, edge_vec, edge_len,
+                    edge_inv)
     bad = -1
     for k in range(4):
         if not update_cell(positions, he_src, he_next, cell_he, box, shape_code, False, edge_vec,
@@ -294,48 +330,7 @@ def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, sha
     return bad
 
 
-@njit(cache=True, error_model="numpy")
-def _save_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
-                   saved):
-    """Copy the geometry :func:`_refresh_flip` overwrites into ``saved`` (N_LOCAL + 4, 6)."""
-    for k in range(N_LOCAL):
-        g = local[k]
-        saved[k, 0] = edge_vec[g, 0]
-        saved[k, 1] = edge_vec[g, 1]
-        saved[k, 2] = edge_len[g]
-        saved[k, 3] = edge_inv[g]
-    for k in range(4):
-        c = cells[k]
-        r = N_LOCAL + k
-        saved[r, 0] = area[c]
-        saved[r, 1] = perimeter[c]
-        saved[r, 2] = q_edge[c, 0]
-        saved[r, 3] = q_edge[c, 1]
-        saved[r, 4] = q_active[c, 0]
-        saved[r, 5] = q_active[c, 1]
-
-
-@njit(cache=True, error_model="numpy")
-def _restore_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
-                      q_active, saved):
-    for k in range(N_LOCAL):
-        g = local[k]
-        edge_vec[g, 0] = saved[k, 0]
-        edge_vec[g, 1] = saved[k, 1]
-        edge_len[g] = saved[k, 2]
-        edge_inv[g] = saved[k, 3]
-    for k in range(4):
-        c = cells[k]
-        r = N_LOCAL + k
-        area[c] = saved[r, 0]
-        perimeter[c] = saved[r, 1]
-        q_edge[c, 0] = saved[r, 2]
-        q_edge[c, 1] = saved[r, 3]
-        q_active[c, 0] = saved[r, 4]
-        q_active[c, 1] = saved[r, 5]
-
-
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _segment(x0, y0, x1, y1):
     """Shoelace term ``r0 x r1``, length, edge-tensor terms ``(e_x^2, e_x e_y)/l`` and
     inverse length of the new segment r0 -> r1, taken as the geometry pass takes them
@@ -349,7 +344,7 @@ def _segment(x0, y0, x1, y1):
     return x0 * y1 - x1 * y0, length, ex * ex * inv, ex * ey * inv, inv
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _stored_segment(r0, r1, ex, ey, length, inv):
     """The path sums (shoelace, length, S_xx, S_xy) of :func:`_segment` for an existing
     edge r0 -> r1 from its stored vector ``(ex, ey)``, length and inverse length: the very
@@ -357,13 +352,13 @@ def _stored_segment(r0, r1, ex, ey, length, inv):
     return r0[0] * r1[1] - r1[0] * r0[1], length, ex * ex * inv, ex * ey * inv
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _reversed(seg):
     """The path sums (shoelace, length, S_xx, S_xy) of a segment run backwards."""
     return -seg[0], seg[1], seg[2], seg[3]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _add(total, seg):
     """Path sums (shoelace, length, S_xx, S_xy) extended by one segment."""
     return total[0] + seg[0], total[1] + seg[1], total[2] + seg[2], total[3] + seg[3]
@@ -373,7 +368,7 @@ def _add(total, seg):
 _EMPTY = (0.0, 0.0, 0.0, 0.0)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _changed_cell(cell, old, new):
     """Area, perimeter and edge tensor (Q_xx, Q_xy) of a cell given as (A, P, Q_xx, Q_xy)
     once the boundary path whose segment sums are ``old`` (shoelace, length, S_xx, S_xy)
@@ -386,7 +381,7 @@ def _changed_cell(cell, old, new):
     return a, p, sxx * inv_p - 0.5, sxy * inv_p
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _cell_load(model, cell):
     """Stress ``K_A (A - A0) I - beta Q`` as (xx, xy, yy) and tension ``K_P (P - P0)`` of a
     cell given as (A, P, Q_xx, Q_xy); ``model`` is the parameter vector as a tuple."""
@@ -395,7 +390,7 @@ def _cell_load(model, cell):
             pressure + model[BETA] * cell[2], model[K_P] * (cell[1] - model[P0]))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _edge_pull(fx, fy, left, right, ex, ey, inv):
     """Add to ``(fx, fy)`` the force of one edge (vector ``e``, inverse length ``inv``,
     cells ``left`` and ``right`` as their :func:`_cell_load`) on its source vertex: the
@@ -409,12 +404,12 @@ def _edge_pull(fx, fy, left, right, ex, ey, inv):
     return fx, fy
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _cell_energy(model, a, p):
     return 0.5 * model[K_A] * (a - model[A0]) ** 2 + 0.5 * model[K_P] * (p - model[P0]) ** 2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter, q_active,
                   model, g0):
     """Force on the source vertex of half-edge ``g0``: :func:`_edge_pull` summed over the
@@ -437,7 +432,7 @@ def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter
     return fx, fy
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _local_energy(area, perimeter, model, cells):
     """Energy of the four cells ``cells``: :func:`_cell_energy` summed."""
     e = 0.0
@@ -446,7 +441,7 @@ def _local_energy(area, perimeter, model, cells):
     return e
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _keeps_flip(rule, length, inv_length, model, inputs):
     """The decision of :func:`_trial_in_place` from the scalars of :func:`_trial_inputs`
     and the new edge length and its inverse.  It takes no arrays, so it compiles on its
@@ -552,9 +547,9 @@ def _trial_in_place(he_next, he_prev, he_twin, rule, h, length, inv_length, mode
 def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
              eligible, box, rule, threshold, new_length, params, shape_code,
              edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre,
-             log_edge, log_cells, log_xy, n_logged, decisions, touched):
+             log_edge, log_cells, log_xy, log_step, n_logged, step, decisions, touched):
     """Apply the T1 ``rule`` (a code of :data:`T1_RULES`) to every eligible edge shorter
-    than ``threshold``; append each flip made to the log.
+    than ``threshold``; append each flip made to the log, with the time step ``step``.
 
     ``edges`` lists one half-edge per edge (``Tissue.edges``).  ``eligible`` (int8, one
     per half-edge) memoises :func:`can_flip` across sweeps (``UNKNOWN``, ``ELIGIBLE``,
@@ -634,9 +629,8 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         e_before = 0.0
         if tested:
             _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
-                  saved_he, saved_cell, saved_pos)
-            _save_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
-                           q_active, saved_geo)
+                  edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, saved_he,
+                  saved_cell, saved_pos, saved_geo)
             e_before = _local_energy(area, perimeter, model, cells)
         mx, my = flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
                            cell_he, box, edge_vec, edge_len, edge_inv, h, length)
@@ -655,9 +649,8 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
                 keep = _local_energy(area, perimeter, model, cells) < e_before
             if not keep:
                 _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local,
-                         cells, saved_he, saved_cell, saved_pos)
-                _restore_geometry(local, cells, edge_vec, edge_len, edge_inv, area, perimeter,
-                                  q_edge, q_active, saved_geo)
+                         cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
+                         saved_he, saved_cell, saved_pos, saved_geo)
                 continue
         elif flip_bad >= 0 and bad < 0:
             bad = flip_bad
@@ -669,6 +662,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         log_cells[n_logged, 3] = c4
         log_xy[n_logged, 0] = mx
         log_xy[n_logged, 1] = my
+        log_step[n_logged] = step
         n_logged += 1
         if precomputed:
             for i in range(4):
