@@ -364,10 +364,6 @@ def _add(total, seg):
     return total[0] + seg[0], total[1] + seg[1], total[2] + seg[2], total[3] + seg[3]
 
 
-#: The path sums of a path with no segment yet.
-_EMPTY = (0.0, 0.0, 0.0, 0.0)
-
-
 @njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _changed_cell(cell, old, new):
     """Area, perimeter and edge tensor (Q_xx, Q_xy) of a cell given as (A, P, Q_xx, Q_xy)
@@ -402,6 +398,19 @@ def _edge_pull(fx, fy, left, right, ex, ey, inv):
     fx += -0.5 * (sxx * ey - sxy * ex) + tt * ex * inv
     fy += -0.5 * (sxy * ey - syy * ex) + tt * ey * inv
     return fx, fy
+
+
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def _pull_along(left, right, ex, ey, inv, px, py):
+    """The force of :func:`_edge_pull` (on the source vertex of the edge ``e``) projected
+    on the unit vector ``(px, py)``."""
+    sxx = left[0] - right[0]
+    sxy = left[1] - right[1]
+    syy = left[2] - right[2]
+    tt = left[3] + right[3]
+    fx = -0.5 * (sxx * ey - sxy * ex) + tt * ex * inv
+    fy = -0.5 * (sxy * ey - syy * ex) + tt * ey * inv
+    return fx * px + fy * py
 
 
 @njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
@@ -457,13 +466,12 @@ def _keeps_flip(rule, length, inv_length, model, inputs):
     b2y = _segment(b2[0], b2[1], y[0], y[1])
     b2a2 = _stored_segment(b2, a2, a2[0] - b2[0], a2[1] - b2[1], length, inv_length)
     # (old path, new path) of C1..C4
-    n1 = _changed_cell(cell1, _add(_add(_add(_EMPTY, xa), ab), bz), _add(_add(_EMPTY, xa2), a2z))
-    n2 = _changed_cell(cell2, _add(_add(_add(_EMPTY, wb), _reversed(ab)), ay),
-                       _add(_add(_EMPTY, wb2), b2y))
-    n3 = _changed_cell(cell3, _add(_add(_EMPTY, _reversed(ay)), _reversed(xa)),
-                       _add(_add(_add(_EMPTY, _reversed(b2y)), b2a2), _reversed(xa2)))
-    n4 = _changed_cell(cell4, _add(_add(_EMPTY, _reversed(bz)), _reversed(wb)),
-                       _add(_add(_add(_EMPTY, _reversed(a2z)), _reversed(b2a2)), _reversed(wb2)))
+    n1 = _changed_cell(cell1, _add(_add(xa, ab), bz), _add(xa2, a2z))
+    n2 = _changed_cell(cell2, _add(_add(wb, _reversed(ab)), ay), _add(wb2, b2y))
+    n3 = _changed_cell(cell3, _add(_reversed(ay), _reversed(xa)),
+                       _add(_add(_reversed(b2y), b2a2), _reversed(xa2)))
+    n4 = _changed_cell(cell4, _add(_reversed(bz), _reversed(wb)),
+                       _add(_add(_reversed(a2z), _reversed(b2a2)), _reversed(wb2)))
     for cell in (n1, n2, n3, n4):
         if not (cell[0] > 0.0 and np.isfinite(cell[0])):
             return False
@@ -474,18 +482,20 @@ def _keeps_flip(rule, length, inv_length, model, inputs):
             e_old += _cell_energy(model, old[0], old[1])
             e_new += _cell_energy(model, cell[0], cell[1])
         return e_new < e_old
-    # forces on a' (edges to x, z, b') and b' (edges to y, w, a')
+    # The new edge lengthens if (F_b' - F_a') . (b' - a') > 0, i.e. (F_b' - F_a') . p < 0
+    # (b' - a' = -length p).  Of the three edges at a' (to x, z, b') and at b' (to y, w,
+    # a'), the new edge pulls both ends alike but for its tension, which adds
+    # 2 (T_3 + T_4) to (F_b' - F_a') . p.
     s1 = _cell_load(model, n1)
     s2 = _cell_load(model, n2)
     s3 = _cell_load(model, n3)
     s4 = _cell_load(model, n4)
-    fax, fay = _edge_pull(0.0, 0.0, s3, s1, x[0] - a2[0], x[1] - a2[1], xa2[4])
-    fax, fay = _edge_pull(fax, fay, s1, s4, z[0] - a2[0], z[1] - a2[1], a2z[4])
-    fax, fay = _edge_pull(fax, fay, s4, s3, b2[0] - a2[0], b2[1] - a2[1], inv_length)
-    fbx, fby = _edge_pull(0.0, 0.0, s2, s3, y[0] - b2[0], y[1] - b2[1], b2y[4])
-    fbx, fby = _edge_pull(fbx, fby, s4, s2, w[0] - b2[0], w[1] - b2[1], wb2[4])
-    fbx, fby = _edge_pull(fbx, fby, s3, s4, a2[0] - b2[0], a2[1] - b2[1], inv_length)
-    return (fbx - fax) * (b2[0] - a2[0]) + (fby - fay) * (b2[1] - a2[1]) > 0.0
+    along = (_pull_along(s2, s3, y[0] - b2[0], y[1] - b2[1], b2y[4], px, py)
+             + _pull_along(s4, s2, w[0] - b2[0], w[1] - b2[1], wb2[4], px, py)
+             - _pull_along(s3, s1, x[0] - a2[0], x[1] - a2[1], xa2[4], px, py)
+             - _pull_along(s1, s4, z[0] - a2[0], z[1] - a2[1], a2z[4], px, py)
+             + 2.0 * (s3[3] + s4[3]))
+    return along < 0.0
 
 
 @njit(cache=True, inline="always", error_model="numpy")
