@@ -52,6 +52,27 @@ def test_gathered_forces_on_a_free_sheet():
                                rtol=0, atol=1e-12)
 
 
+def test_outgoing_half_edges_updated_at_the_flips_equal_a_full_recount():
+    from vertexflow.physics.t1 import flippable_edges, t1_flip
+
+    tissue = vf.voronoi(60, seed=3)
+    vert_he = np.empty(tissue.n_verts, dtype=np.int64)
+    parallel.outgoing_half_edges(tissue.he_src, vert_he)
+    before = vert_he.copy()
+    flipped = []
+    for h in flippable_edges(tissue)[::3]:
+        if len(flipped) < 8 and h in flippable_edges(tissue):  # still, after the others
+            t1_flip(tissue, h, 0.05)
+            flipped.append(h)
+    flipped = np.array(flipped)
+    tissue.validate()
+    parallel.update_outgoing(tissue.he_src, tissue.he_prev, tissue.he_twin, flipped, vert_he)
+    full = np.empty_like(vert_he)
+    parallel.outgoing_half_edges(tissue.he_src, full)
+    assert len(flipped) == 8 and not np.array_equal(full, before), "the flips changed nothing"
+    np.testing.assert_array_equal(vert_he, full)
+
+
 def _fluid(seed=4):
     tissue = vf.voronoi(150, seed=seed)
     model = vf.VertexModel(beta=0.45)
@@ -100,25 +121,27 @@ def test_the_thread_count_is_checked():
 
 @pytest.mark.parametrize("rule", ["lengthening", "energy"])
 def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
-    from vertexflow._kernels.t1 import NO_DECISIONS, t1_sweep
+    from vertexflow._kernels.t1 import KEEP, NO_DECISIONS, REJECT, UNDECIDED, t1_sweep
     from vertexflow.physics import T1_RULES
 
     model = vf.VertexModel(beta=0.3)
     results = []
-    for precomputed in (False, True):
+    for precomputed in (False, True, "undecided"):
         tissue = vf.voronoi(150, seed=6)
         g = model.geometry(tissue)
         edges = tissue.edges
         eligible = np.zeros(tissue.n_half_edges, np.int8)
         rule_args = (T1_RULES[rule], 0.15, 0.2)
         extra = (NO_DECISIONS, NO_DECISIONS)
-        if precomputed:
+        if precomputed == "undecided":  # as the parallel step passes them for untested rules
+            extra = (np.full(edges.shape[0], UNDECIDED, np.int8), np.zeros(tissue.n_cells, np.int8))
+        elif precomputed:
             decisions = np.empty(edges.shape[0], np.int8)
             parallel.trial_decisions(tissue.he_cell, tissue.he_next, tissue.he_prev,
                                      tissue.he_twin, edges, eligible, *rule_args, model.vector,
                                      g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter,
                                      g.q_edge, decisions)
-            assert (decisions == 1).sum() > 5 and (decisions == 0).sum() > 5
+            assert (decisions == KEEP).sum() > 5 and (decisions == REJECT).sum() > 5
             touched = np.zeros(tissue.n_cells, np.int8)
             extra = (decisions, touched)
         log = (np.zeros(1000, np.int64), np.zeros((1000, 4), np.int64), np.zeros((1000, 2)),
@@ -129,9 +152,9 @@ def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
                           model.shape_code, g.edge_vec,
                           g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge, g.q_active,
                           g.centre, *log, 0, 0, *extra)
-        if precomputed:
-            assert not touched.any()
+        assert not extra[1].any()  # touched is left all zero
         results.append((n, tissue.positions, tissue.halfedge_table(), g.area, log[1][:n]))
     assert results[0][0] > 5, "too few flips: the test checks little"
-    for a, b in zip(*results):
-        assert np.array_equal(a, b)
+    for other in results[1:]:
+        for a, b in zip(results[0], other):
+            assert np.array_equal(a, b)

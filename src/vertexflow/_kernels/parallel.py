@@ -33,8 +33,8 @@ from numba import njit, prange, uint64
 from .forces import A0, BETA, K_A, K_P, P0, cell_coefficients, edge_force
 from .geometry import _edge_shape, _inertia_q, update_edge
 from .integrate import BAD_CELL, LOG_FULL, OK
-from .t1 import (ELIGIBLE, ENERGY, INELIGIBLE, LENGTHENING, UNKNOWN, _trial_in_place, can_flip,
-                 t1_cells, t1_sweep)
+from .t1 import (ELIGIBLE, ENERGY, INELIGIBLE, KEEP, LENGTHENING, NOT_CANDIDATE, REJECT,
+                 UNDECIDED, UNKNOWN, _trial_in_place, can_flip, t1_cells, t1_sweep)
 
 # numba inlines these into the parallel loops (LLVM does not inline calls there, and a
 # call per edge or cell passing arrays costs more than the work)
@@ -77,6 +77,23 @@ def outgoing_half_edges(he_src, vert_he):
     """Fill ``vert_he`` (V,) with the smallest half-edge leaving every vertex."""
     for h in range(he_src.shape[0] - 1, -1, -1):
         vert_he[he_src[h]] = h
+
+
+@njit(cache=True, error_model="numpy")
+def update_outgoing(he_src, he_prev, he_twin, flipped, vert_he):
+    """:func:`outgoing_half_edges` after the flips of the half-edges ``flipped``, for the
+    only vertices whose outgoing half-edges a flip changes: its two ends (the half-edges
+    after h in C1 and C2 change their source between them).  The smallest half-edge
+    leaving a vertex is the smallest of its rotation cycle ``g, twin[prev[g]], ...``."""
+    for j in range(flipped.shape[0]):
+        for v_he in (flipped[j], he_twin[flipped[j]]):
+            smallest = v_he
+            g = he_twin[he_prev[v_he]]
+            while g != v_he:
+                if g < smallest:
+                    smallest = g
+                g = he_twin[he_prev[g]]
+            vert_he[he_src[v_he]] = smallest
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -136,16 +153,17 @@ def forces_parallel(he_cell, he_prev, he_twin, edges, edge_vec, edge_inv, area, 
 @njit(cache=True, error_model="numpy")
 def _decide(he_cell, he_next, he_prev, he_twin, eligible, rule, new_length, inv_length, model,
             edge_vec, edge_len, edge_inv, area, perimeter, q_edge, h):
-    """The in-place trial of the short edge ``h``: 1 keep, 0 reject, -1 not eligible.
-    A compiled call of its own: numba's parfor passes reject the trial inlined."""
+    """The in-place trial of the short edge ``h``: ``KEEP``, ``REJECT`` or
+    ``NOT_CANDIDATE`` (not eligible).  A compiled call of its own: numba's parfor passes
+    reject the trial inlined."""
     if eligible[h] == UNKNOWN:
         eligible[h] = ELIGIBLE if can_flip(he_cell, he_next, he_prev, he_twin, h) else INELIGIBLE
     if eligible[h] == INELIGIBLE:
-        return -1
+        return NOT_CANDIDATE
     c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
-    return 1 if _trial_in_place(he_next, he_prev, he_twin, rule, h, new_length, inv_length, model,
+    return KEEP if _trial_in_place(he_next, he_prev, he_twin, rule, h, new_length, inv_length, model,
                                 edge_vec, edge_len, edge_inv, area, perimeter, q_edge, c1, c2,
-                                c3, c4) else 0
+                                c3, c4) else REJECT
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -153,12 +171,13 @@ def trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, t
                     new_length, params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
                     decisions):
     """Fill ``decisions`` (int8, one per entry of ``edges``) with the in-place trial of
-    every eligible edge shorter than ``threshold`` (1 keep, 0 reject, -1 not a
-    candidate), on the current state; fills the eligibility memo as the sweep would."""
+    every eligible edge shorter than ``threshold`` (``KEEP``, ``REJECT``, or
+    ``NOT_CANDIDATE``), on the current state; fills the eligibility memo as the sweep
+    would."""
     model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
     inv_length = 1.0 / new_length
     for k in prange(edges.shape[0]):
-        decision = -1
+        decision = NOT_CANDIDATE
         if edge_len[edges[k]] < threshold:
             decision = _decide(he_cell, he_next, he_prev, he_twin, eligible, rule, new_length,
                                inv_length, model, edge_vec, edge_len, edge_inv, area, perimeter,
@@ -211,7 +230,7 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
                                 t1_threshold, t1_new_length, params, edge_vec, edge_len,
                                 edge_inv, area, perimeter, q_edge, decisions)
             else:
-                decisions[:] = -1
+                decisions[:] = UNDECIDED
             n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev,
                                      he_twin, cell_he, edges, eligible, box, t1_rule,
                                      t1_threshold, t1_new_length, params, shape_code, edge_vec,
@@ -219,7 +238,8 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
                                      centre, log_edge, log_cells, log_xy, log_step, n_logged,
                                      first_step + k, decisions, touched)
             if n_logged > n_before:  # flips change which half-edges leave their vertices
-                outgoing_half_edges(he_src, vert_he)
+                update_outgoing(he_src, he_prev, he_twin, log_edge[n_before:n_logged],
+                                vert_he)
             if bad >= 0:
                 return k, BAD_CELL, bad, n_logged
         forces_parallel(he_cell, he_prev, he_twin, edges, edge_vec, edge_inv, area, perimeter,

@@ -196,6 +196,11 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
 #: decided beforehand (kernels allocate their own empty array).
 NO_DECISIONS = np.zeros(0, dtype=np.int8)
 
+#: Entries of the ``decisions`` of :func:`t1_sweep`: a trial decided to keep the flip or
+#: to reject it, no trial was made, or the edge was found no candidate (not short, or not
+#: eligible).
+KEEP, REJECT, UNDECIDED, NOT_CANDIDATE = 1, 0, -1, -2
+
 #: States of the eligibility memo of :func:`t1_sweep`.
 UNKNOWN, ELIGIBLE, INELIGIBLE = 0, 1, 2
 
@@ -576,13 +581,16 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     a cell left inverted by a flip of an unconditional rule (or -1).
 
     ``decisions`` (int8, one per entry of ``edges``, or empty for none) holds the
-    in-place trial of every candidate evaluated before the sweep on its starting state (1
-    keep, 0 reject, -1 not evaluated; :func:`vertexflow._kernels.parallel.trial_decisions`).
+    in-place trial of every candidate evaluated before the sweep on its starting state
+    (``KEEP``, ``REJECT``, ``UNDECIDED`` or ``NOT_CANDIDATE``;
+    :func:`vertexflow._kernels.parallel.trial_decisions`).
     It is used for a candidate none of whose four cells a flip of this sweep has changed
     (``touched``, int8 per cell, all zero on entry and on return): every input of the
     trial (the six vertices, the four cells, the links of h) belongs to those cells, so
     the decision is the one the sweep would compute, and the sweep is the same bit for
-    bit with or without them.
+    bit with or without them.  Until the sweep's first flip, every edge without a
+    decision to keep is passed over at once (the mesh is the one decided on), which
+    makes the serial sweep of a large tissue little more than a scan of ``decisions``.
     """
     capacity = log_edge.shape[0]
     local = np.empty(N_LOCAL, dtype=np.int64)
@@ -600,6 +608,9 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     for k in range(edges.shape[0]):
         if n_logged >= capacity:
             break
+        if precomputed and n_logged == n_start and (decisions[k] == REJECT
+                                                    or decisions[k] == NOT_CANDIDATE):
+            continue  # no flip yet: the mesh is the one decided on
         h = edges[k]
         if edge_len[h] >= threshold:
             continue
@@ -627,7 +638,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         if tested and shape_code == 0:  # the edge tensor: decide without touching the mesh
             if precomputed and decisions[k] >= 0 and not (
                     touched[c1] or touched[c2] or touched[c3] or touched[c4]):
-                keep = decisions[k] == 1
+                keep = decisions[k] == KEEP
             else:
                 keep = _trial_in_place(he_next, he_prev, he_twin, rule, h, length, inv_length,
                                        model, edge_vec, edge_len, edge_inv, area, perimeter,
