@@ -119,6 +119,13 @@ def _truncated_array(t):
     t.he_prev = t.he_prev[:-1]
 
 
+def _two_cycles(t):
+    # the last cell's half-edges given to cell 0, which then has two boundary cycles
+    last = t.n_cells - 1
+    t.he_cell[t.he_cell == last] = 0
+    t.cell_he = t.cell_he[:-1].copy()
+
+
 def _self_loop(t):
     # a half-edge from a vertex to itself (and its twin), nothing else changed
     h = 0
@@ -140,6 +147,7 @@ CORRUPTIONS = [
     (_index_out_of_range, "he_src holds indices outside"),
     (_truncated_array, r"he_prev.shape = .*; expected"),
     (_self_loop, "twin does not run backwards|joins a vertex to itself|next does not start"),
+    (_two_cycles, r"cell 0: its next-cycle visits 6 half-edges but 12 .*not one closed cycle"),
 ]
 
 

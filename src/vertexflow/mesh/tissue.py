@@ -313,12 +313,17 @@ class Tissue:
             bad = int(np.flatnonzero(self.he_cell[self.cell_he] != np.arange(n_c))[0])
             raise MeshError(f"cell_he[{bad}] is a half-edge of another cell")
         sides = np.bincount(self.he_cell[self.he_cell >= 0], minlength=n_c)
-        for c in range(n_c):
-            if len(self.cell_vertices(c)) != sides[c]:
-                raise MeshError(
-                    f"cell {c}: its next-cycle visits {len(self.cell_vertices(c))} half-edges but "
-                    f"{sides[c]} half-edges belong to it (the boundary is not one closed cycle)"
-                )
+        # next stays in its cell (check_arrays), so a cell is one cycle if all its
+        # half-edges are in the cycle of its cell_he
+        cycle = _cycle_labels(self.he_next)
+        inner = np.flatnonzero(self.he_cell >= 0)
+        split = cycle[inner] != cycle[self.cell_he[self.he_cell[inner]]]
+        if np.any(split):
+            c = int(self.he_cell[inner[np.flatnonzero(split)[0]]])
+            raise MeshError(
+                f"cell {c}: its next-cycle visits {len(self.cell_vertices(c))} half-edges but "
+                f"{sides[c]} half-edges belong to it (the boundary is not one closed cycle)"
+            )
         if np.any(sides < 3):
             bad = int(np.flatnonzero(sides < 3)[0])
             raise MeshError(f"cell {bad} has {sides[bad]} sides; a cell needs at least 3")
@@ -413,6 +418,21 @@ def check_simple(tissue) -> None:
             bad = int(cells[np.flatnonzero(cross.any(axis=1))[0]])
             raise MeshError(f"cell {bad} intersects itself (two of its edges cross); give its "
                             "vertices in order around the cell")
+
+
+def _cycle_labels(next_: np.ndarray) -> np.ndarray:
+    """The smallest index of the cycle of the permutation ``next_`` through every index, by
+    pointer doubling: after round k, ``label[h]`` is the smallest of the 2^k indices from h
+    on, and a round that changes nothing has seen every cycle whole (O(n log L) for cycles
+    of at most L; no Python loop over cells)."""
+    label = np.arange(next_.shape[0])
+    jump = next_
+    while True:
+        new = np.minimum(label, label[jump])
+        if np.array_equal(new, label):
+            return label
+        label = new
+        jump = jump[jump]
 
 
 def _check_range(name: str, arr: np.ndarray, n: int) -> None:
