@@ -1,6 +1,7 @@
 """Every numba kernel of vertexflow, in one place, over flat arrays and scalars.
 
-Kernels are module-level ``@njit(cache=True)`` functions; the public functions of the
+Kernels are module-level ``@njit(cache=True)`` functions (``@inner_kernel`` for those only
+kernels call, which have no Python entry point); the public functions of the
 rooms above (``mesh``, ``physics``, ``analysis``, ``dynamics``) validate their input and
 call them.  Box maths (:mod:`.box`) is here too, so that every kernel sees periodicity
 through the same two functions.  In kernel signatures ``box`` is the float64 vector
@@ -20,6 +21,8 @@ from __future__ import annotations
 import hashlib
 import os
 from pathlib import Path
+
+from numba import njit
 
 _HERE = Path(__file__).resolve().parent
 _STAMP = "kernels.sha256"
@@ -68,6 +71,16 @@ def invalidate_stale_cache() -> bool:
         except OSError:
             continue
     return removed
+
+
+def inner_kernel(function):
+    """``njit(cache=True, error_model="numpy")`` without a CPython entry point, for the
+    kernels that only other kernels call (the helpers of the geometry, force and T1
+    kernels).  Not compiling the ~30 entry points saves about 1 s of a cold start (an
+    entry point unboxes every argument; these kernels take up to 20 arrays).  Such a
+    kernel cannot be called from Python: numba then jumps to a missing entry point and
+    the interpreter dies, so call (and test) the kernels that call it."""
+    return njit(cache=True, error_model="numpy", no_cpython_wrapper=True)(function)
 
 
 invalidate_stale_cache()

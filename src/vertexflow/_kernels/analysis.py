@@ -6,9 +6,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from . import inner_kernel
 from .box import min_image
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _mid_offset(points, offsets, centre, k, c):
     """Offset ``mid - r_c`` of the midpoint of the side leaving polygon point ``k`` of
     cell ``c`` from the cell's vertex mean, and the side's squared length."""

@@ -8,12 +8,13 @@ from __future__ import annotations
 
 from numba import njit, uint64
 
+from . import inner_kernel
 
 #: Index of each model parameter in the float64 vector the kernels receive.
 K_A, A0, K_P, P0, BETA = range(5)
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def cell_coefficients(area, perimeter, q_active, params, area_stress, tension, c):
     """Fill row ``c`` of the outputs of :func:`model_cell_coefficients`."""
     pressure = params[K_A] * (area[c] - params[A0])
@@ -31,7 +32,7 @@ def model_cell_coefficients(area, perimeter, q_active, params, area_stress, tens
         cell_coefficients(area, perimeter, q_active, params, area_stress, tension, c)
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def edge_force(sxx, sxy, syy, tt, ex, ey, inv):
     """The force of one edge on its ends, as ``(ax, ay, tx, ty)``: the source vertex gets
     ``(ax + tx, ay + ty)``, the target ``(ax - tx, ay - ty)`` (the rule of

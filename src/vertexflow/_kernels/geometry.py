@@ -14,9 +14,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
+from . import inner_kernel
 from .box import min_image, wrap
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def update_edge(positions, he_src, he_tgt, he_twin, h, box, edge_vec, edge_len, edge_inv):
     """Store the vector, length and inverse length of half-edge ``h`` and its twin;
     return the length."""
@@ -55,7 +56,7 @@ def edge_vectors_kernel(positions, he_src, he_tgt, he_twin, edges, box,
     return n_short
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _inertia_q(edge_vec, he_next, h0, shape_code, area):
     """(Q_xx, Q_xy) of the vertex-inertia (code 1) or area-inertia (code 2) tensor of the
     cell whose boundary starts at ``h0``; ``area`` is its signed area."""
@@ -111,7 +112,7 @@ def _inertia_q(edge_vec, he_next, h0, shape_code, area):
     return 0.625 * (jxx / tr - 0.5), 0.625 * jxy / tr
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _edge_shape(he_next, cell_he, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, c):
     """Area, perimeter and edge shape tensor of cell ``c`` (the hot part of the walk);
     returns whether the signed area is positive and finite."""
@@ -147,7 +148,7 @@ def _edge_shape(he_next, cell_he, edge_vec, edge_len, edge_inv, area, perimeter,
     return a > 0.0 and np.isfinite(a) and np.isfinite(per)
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _centre(positions, he_src, he_next, cell_he, box, edge_vec, c):
     """Vertex mean of cell ``c``, wrapped into the box."""
     h0 = uint64(cell_he[c])
@@ -170,7 +171,7 @@ def _centre(positions, he_src, he_next, cell_he, box, edge_vec, c):
     return wrap(positions[s0, 0] + mx / n, positions[s0, 1] + my / n, box)
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _cell_extras(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
                  edge_vec, area, q_edge, q_active, centre, c):
     """The centre (if ``with_centre``) and the active shape tensor of cell ``c``."""
@@ -184,7 +185,7 @@ def _cell_extras(positions, he_src, he_next, cell_he, box, shape_code, with_cent
                                                     shape_code, area[c])
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def update_cell(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
                 edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre, c):
     """Fill the outputs of :func:`cell_shape_kernel` for cell ``c`` alone; return whether

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
+from . import inner_kernel
 from .box import wrap
 from .forces import A0, BETA, K_A, K_P, P0
 from .geometry import update_cell, update_edge
@@ -45,7 +46,7 @@ def _n_sides(he_next, h):
     return n
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _smallest_in_cycle(he_next, h):
     """The smallest half-edge index of the ``next``-cycle through ``h``."""
     best = h
@@ -78,7 +79,7 @@ def can_flip(he_cell, he_next, he_prev, he_twin, h):
     return _n_sides(he_next, h) > 3 and _n_sides(he_next, t) > 3
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _flip_frame(e, e_xa, e_bz, e_wb, e_ay, length, inv):
     """The unit vector ``(px, py)`` along which a flip of the edge a -> b places vertex a
     (b goes the other way), and the six points x, z, w, y, a, b as offsets ``(dx, dy)``
@@ -205,7 +206,7 @@ KEEP, REJECT, UNDECIDED, NOT_CANDIDATE = 1, 0, -1, -2
 UNKNOWN, ELIGIBLE, INELIGIBLE = 0, 1, 2
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _forget_eligibility(he_next, he_twin, cell_he, cells, eligible):
     """Mark unknown the eligibility of every edge of the four ``cells`` of a flip just made.
 
@@ -227,7 +228,7 @@ def _forget_eligibility(he_next, he_twin, cell_he, cells, eligible):
 N_LOCAL = 10
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _local_half_edges(he_next, he_prev, he_twin, h, out):
     """Fill ``out`` (N_LOCAL,) with every half-edge whose src, tgt, cell, next or prev a
     flip of ``h`` may change: h, its twin, their neighbours in C1 and C2 and the twins
@@ -245,7 +246,7 @@ def _local_half_edges(he_next, he_prev, he_twin, h, out):
     out[9] = he_twin[out[5]]
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells, edge_vec,
           edge_len, edge_inv, area, perimeter, q_edge, q_active, saved_he, saved_cell,
           saved_pos, saved_geo):
@@ -283,7 +284,7 @@ def _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, 
         saved_geo[r, 5] = q_active[c, 1]
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells, edge_vec,
              edge_len, edge_inv, area, perimeter, q_edge, q_active, saved_he, saved_cell,
              saved_pos, saved_geo):
@@ -317,7 +318,7 @@ def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, loca
         q_active[c, 1] = saved_geo[r, 5]
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, shape_code, local,
                   cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre):
     """Recompute the geometry a flip (or its undo) changes: the five edges at its two
@@ -335,7 +336,7 @@ def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, sha
     return bad
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _segment(x0, y0, x1, y1):
     """Shoelace term ``r0 x r1``, length, edge-tensor terms ``(e_x^2, e_x e_y)/l`` and
     inverse length of the new segment r0 -> r1, taken as the geometry pass takes them
@@ -349,7 +350,7 @@ def _segment(x0, y0, x1, y1):
     return x0 * y1 - x1 * y0, length, ex * ex * inv, ex * ey * inv, inv
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _stored_segment(r0, r1, ex, ey, length, inv):
     """The path sums (shoelace, length, S_xx, S_xy) of :func:`_segment` for an existing
     edge r0 -> r1 from its stored vector ``(ex, ey)``, length and inverse length: the very
@@ -357,19 +358,19 @@ def _stored_segment(r0, r1, ex, ey, length, inv):
     return r0[0] * r1[1] - r1[0] * r0[1], length, ex * ex * inv, ex * ey * inv
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _reversed(seg):
     """The path sums (shoelace, length, S_xx, S_xy) of a segment run backwards."""
     return -seg[0], seg[1], seg[2], seg[3]
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _add(total, seg):
     """Path sums (shoelace, length, S_xx, S_xy) extended by one segment."""
     return total[0] + seg[0], total[1] + seg[1], total[2] + seg[2], total[3] + seg[3]
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _changed_cell(cell, old, new):
     """Area, perimeter and edge tensor (Q_xx, Q_xy) of a cell given as (A, P, Q_xx, Q_xy)
     once the boundary path whose segment sums are ``old`` (shoelace, length, S_xx, S_xy)
@@ -382,7 +383,7 @@ def _changed_cell(cell, old, new):
     return a, p, sxx * inv_p - 0.5, sxy * inv_p
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _cell_load(model, cell):
     """Stress ``K_A (A - A0) I - beta Q`` as (xx, xy, yy) and tension ``K_P (P - P0)`` of a
     cell given as (A, P, Q_xx, Q_xy); ``model`` is the parameter vector as a tuple."""
@@ -391,7 +392,7 @@ def _cell_load(model, cell):
             pressure + model[BETA] * cell[2], model[K_P] * (cell[1] - model[P0]))
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _edge_pull(fx, fy, left, right, ex, ey, inv):
     """Add to ``(fx, fy)`` the force of one edge (vector ``e``, inverse length ``inv``,
     cells ``left`` and ``right`` as their :func:`_cell_load`) on its source vertex: the
@@ -405,7 +406,7 @@ def _edge_pull(fx, fy, left, right, ex, ey, inv):
     return fx, fy
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _pull_along(left, right, ex, ey, inv, px, py):
     """The force of :func:`_edge_pull` (on the source vertex of the edge ``e``) projected
     on the unit vector ``(px, py)``."""
@@ -418,12 +419,12 @@ def _pull_along(left, right, ex, ey, inv, px, py):
     return fx * px + fy * py
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _cell_energy(model, a, p):
     return 0.5 * model[K_A] * (a - model[A0]) ** 2 + 0.5 * model[K_P] * (p - model[P0]) ** 2
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter, q_active,
                   model, g0):
     """Force on the source vertex of half-edge ``g0``: :func:`_edge_pull` summed over the
@@ -446,7 +447,7 @@ def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter
     return fx, fy
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _local_energy(area, perimeter, model, cells):
     """Energy of the four cells ``cells``: :func:`_cell_energy` summed."""
     e = 0.0
@@ -455,7 +456,7 @@ def _local_energy(area, perimeter, model, cells):
     return e
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+@inner_kernel
 def _keeps_flip(rule, length, inv_length, model, inputs):
     """The decision of :func:`_trial_in_place` from the scalars of :func:`_trial_inputs`
     and the new edge length and its inverse.  It takes no arrays, so it compiles on its
