@@ -150,8 +150,7 @@ def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
                           tissue.he_next, tissue.he_prev, tissue.he_twin, tissue.cell_he, edges,
                           eligible, tissue.box.vector, *rule_args, model.vector,
                           model.shape_code, g.edge_vec,
-                          g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge, g.q_active,
-                          g.centre, *log, 0, 0, *extra)
+                          g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge, g.q_active, *log, 0, 0, *extra)
         assert not extra[1].any()  # touched is left all zero
         results.append((n, tissue.positions, tissue.halfedge_table(), g.area, log[1][:n]))
     assert results[0][0] > 5, "too few flips: the test checks little"

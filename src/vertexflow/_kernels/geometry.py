@@ -171,32 +171,6 @@ def _centre(positions, he_src, he_next, cell_he, box, edge_vec, c):
     return wrap(positions[s0, 0] + mx / n, positions[s0, 1] + my / n, box)
 
 
-@inner_kernel
-def _cell_extras(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
-                 edge_vec, area, q_edge, q_active, centre, c):
-    """The centre (if ``with_centre``) and the active shape tensor of cell ``c``."""
-    if with_centre:
-        centre[c, 0], centre[c, 1] = _centre(positions, he_src, he_next, cell_he, box, edge_vec, c)
-    if shape_code == 0:
-        q_active[c, 0] = q_edge[c, 0]
-        q_active[c, 1] = q_edge[c, 1]
-    else:
-        q_active[c, 0], q_active[c, 1] = _inertia_q(edge_vec, he_next, uint64(cell_he[c]),
-                                                    shape_code, area[c])
-
-
-@inner_kernel
-def update_cell(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
-                edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre, c):
-    """Fill the outputs of :func:`cell_shape_kernel` for cell ``c`` alone; return whether
-    its signed area is positive and finite."""
-    u = uint64(c)  # the index type of the hot loops: one compiled version of each callee
-    ok = _edge_shape(he_next, cell_he, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, u)
-    _cell_extras(positions, he_src, he_next, cell_he, box, shape_code, with_centre, edge_vec,
-                 area, q_edge, q_active, centre, u)
-    return ok
-
-
 @njit(cache=True, error_model="numpy")
 def cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
                       edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre):

@@ -64,7 +64,7 @@ def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_
             n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
                                      cell_he, edges, eligible, box, t1_rule, t1_threshold,
                                      t1_new_length, params, shape_code, edge_vec, edge_len,
-                                     edge_inv, area, perimeter, q_edge, q_active, centre, log_edge,
+                                     edge_inv, area, perimeter, q_edge, q_active, log_edge,
                                      log_cells, log_xy, log_step, n_logged, first_step + k,
                                      no_decisions, no_decisions)
             if bad >= 0:

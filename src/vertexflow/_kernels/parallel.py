@@ -234,8 +234,7 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
             n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev,
                                      he_twin, cell_he, edges, eligible, box, t1_rule,
                                      t1_threshold, t1_new_length, params, shape_code, edge_vec,
-                                     edge_len, edge_inv, area, perimeter, q_edge, q_active,
-                                     centre, log_edge, log_cells, log_xy, log_step, n_logged,
+                                     edge_len, edge_inv, area, perimeter, q_edge, q_active, log_edge, log_cells, log_xy, log_step, n_logged,
                                      first_step + k, decisions, touched)
             if n_logged > n_before:  # flips change which half-edges leave their vertices
                 update_outgoing(he_src, he_prev, he_twin, log_edge[n_before:n_logged],

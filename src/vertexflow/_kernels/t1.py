@@ -10,7 +10,7 @@ from numba import njit, uint64
 from . import inner_kernel
 from .box import wrap
 from .forces import A0, BETA, K_A, K_P, P0
-from .geometry import update_cell, update_edge
+from .geometry import _edge_shape, _inertia_q, update_edge
 
 #: Columns of the flip log kept by the kernels: half-edge, four cells, midpoint x, y.
 LOG_CELLS = 4
@@ -118,6 +118,11 @@ def _vector(edge_vec, g):
     return edge_vec[g, 0], edge_vec[g, 1]
 
 
+#: :func:`~vertexflow._kernels.box.wrap` as a call of its own, for the three points of a
+#: flip (straight-line calls: no loop or branch around them, see :func:`_refresh_flip`).
+_wrapped = inner_kernel(wrap.py_func)
+
+
 @njit(cache=True, error_model="numpy")
 def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he,
               box, edge_vec, edge_len, edge_inv, h, new_length):
@@ -150,20 +155,9 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     mx = positions[a, 0] + 0.5 * edge_vec[h, 0]
     my = positions[a, 1] + 0.5 * edge_vec[h, 1]
     half = 0.5 * new_length
-    for k in range(3):  # one inlined wrap
-        if k == 0:
-            qx, qy = mx + half * px, my + half * py
-        elif k == 1:
-            qx, qy = mx - half * px, my - half * py
-        else:
-            qx, qy = mx, my
-        wx, wy = wrap(qx, qy, box)
-        if k == 0:
-            positions[a, 0], positions[a, 1] = wx, wy
-        elif k == 1:
-            positions[b, 0], positions[b, 1] = wx, wy
-        else:
-            mx, my = wx, wy
+    positions[a, 0], positions[a, 1] = _wrapped(mx + half * px, my + half * py, box)
+    positions[b, 0], positions[b, 1] = _wrapped(mx - half * px, my - half * py, box)
+    mx, my = _wrapped(mx, my, box)
     # C1 and C2 lose the edge
     he_next[p1] = n1
     he_prev[n1] = p1
@@ -187,9 +181,10 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     he_cell[h] = c4
     # keep cell_he canonical (the smallest half-edge of each cell), so that a tissue
     # rebuilt from stored arrays walks its cells in the same order (bitwise resumes)
-    for k in range(4):
-        c, g = (c1, n1) if k == 0 else ((c2, n2) if k == 1 else ((c3, t) if k == 2 else (c4, h)))
-        cell_he[c] = _smallest_in_cycle(he_next, g)
+    cell_he[c1] = _smallest_in_cycle(he_next, n1)
+    cell_he[c2] = _smallest_in_cycle(he_next, n2)
+    cell_he[c3] = _smallest_in_cycle(he_next, t)
+    cell_he[c4] = _smallest_in_cycle(he_next, h)
     return mx, my
 
 
@@ -320,7 +315,7 @@ def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, loca
 
 @inner_kernel
 def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, shape_code, local,
-                  cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre):
+                  cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active):
     """Recompute the geometry a flip (or its undo) changes: the five edges at its two
     vertices (``local[0]`` and ``local[2:6]``, each with its twin) and the four cells.
     Returns the first of the four cells that is inverted or degenerate, or -1."""
@@ -329,10 +324,20 @@ def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, sha
                     edge_inv)
     bad = -1
     for k in range(4):
-        if not update_cell(positions, he_src, he_next, cell_he, box, shape_code, False, edge_vec,
-                           edge_len, edge_inv, area, perimeter, q_edge, q_active, centre,
-                           cells[k]) and bad < 0:
+        if not _edge_shape(he_next, cell_he, edge_vec, edge_len, edge_inv, area, perimeter,
+                           q_edge, uint64(cells[k])) and bad < 0:
             bad = cells[k]
+    # the active tensor in a loop of its own: numba keeps the reference counting of arrays
+    # used in a branch, which cost more than the geometry itself when it sat in every call
+    if shape_code == 0:
+        for k in range(4):
+            q_active[cells[k], 0] = q_edge[cells[k], 0]
+            q_active[cells[k], 1] = q_edge[cells[k], 1]
+    else:
+        for k in range(4):
+            c = uint64(cells[k])
+            q_active[c, 0], q_active[c, 1] = _inertia_q(edge_vec, he_next, uint64(cell_he[c]),
+                                                        shape_code, area[c])
     return bad
 
 
@@ -562,7 +567,7 @@ def _trial_in_place(he_next, he_prev, he_twin, rule, h, length, inv_length, mode
 @njit(cache=True, error_model="numpy")
 def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
              eligible, box, rule, threshold, new_length, params, shape_code,
-             edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre,
+             edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
              log_edge, log_cells, log_xy, log_step, n_logged, step, decisions, touched):
     """Apply the T1 ``rule`` (a code of :data:`T1_RULES`) to every eligible edge shorter
     than ``threshold``; append each flip made to the log, with the time step ``step``.
@@ -658,7 +663,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
                            cell_he, box, edge_vec, edge_len, edge_inv, h, length)
         flip_bad = _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box,
                                  shape_code, local, cells, edge_vec, edge_len, edge_inv, area,
-                                 perimeter, q_edge, q_active, centre)
+                                 perimeter, q_edge, q_active)
         if tested:
             keep = flip_bad < 0
             if keep and rule == LENGTHENING:
