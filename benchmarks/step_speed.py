@@ -277,10 +277,14 @@ def _best(code: str, repeats: int, env: dict | None = None) -> tuple[float, floa
 def startup() -> dict:
     out = {"numba": _best(IMPORT.format(module="numba"), 5),
            "import": _best(IMPORT.format(module="vertexflow"), 5)}
-    with tempfile.TemporaryDirectory() as cache:
-        env = {"NUMBA_CACHE_DIR": cache}
-        out["cold"] = _best(STARTUP, 1, env)
-        out["warm"] = _best(STARTUP, 3, env)
+    colds = []
+    for _ in range(3):  # each cold start in an empty cache of its own
+        with tempfile.TemporaryDirectory() as cache:
+            env = {"NUMBA_CACHE_DIR": cache}
+            colds.append(_best(STARTUP, 1, env))
+            if len(colds) == 3:
+                out["warm"] = _best(STARTUP, 3, env)
+    out["cold"] = min(colds)
     return out
 
 

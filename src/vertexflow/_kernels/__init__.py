@@ -9,6 +9,13 @@ through the same two functions.  In kernel signatures ``box`` is the float64 vec
 :attr:`vertexflow.physics.VertexModel.vector`; everything else is a flat array of the
 tissue (:class:`vertexflow.mesh.Tissue`) or of its geometry.
 
+Two rules keep the hot loops free of numba's reference counting (an atomic increment and
+decrement per array argument, which cost more than the arithmetic of a T1 trial or a flip):
+a helper that a hot loop calls or inlines indexes its arrays in straight-line code, never
+inside a branch or a loop over alternatives (load first, then branch on the scalars), and
+per-item work that takes many arrays is written as one call per item, not one call per
+alternative.  ``_trial_inputs`` in :mod:`.t1` and ``_refresh_flip`` show both.
+
 Numba keys a cached kernel on its own source file only, so an edit to a kernel that
 another file inlines or calls would leave stale compiled code behind.  At import, this
 package therefore hashes the sources of all kernel files and, when the hash differs from
