@@ -134,7 +134,8 @@ def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
         rule_args = (T1_RULES[rule], 0.15, 0.2)
         extra = (NO_DECISIONS, NO_DECISIONS)
         if precomputed == "undecided":  # as the parallel step passes them for untested rules
-            extra = (np.full(edges.shape[0], UNDECIDED, np.int8), np.zeros(tissue.n_cells, np.int8))
+            extra = (np.full(edges.shape[0], UNDECIDED, np.int8),
+                     np.zeros(tissue.n_cells, np.int8))
         elif precomputed:
             decisions = np.empty(edges.shape[0], np.int8)
             parallel.trial_decisions(tissue.he_cell, tissue.he_next, tissue.he_prev,
@@ -150,7 +151,8 @@ def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
                           tissue.he_next, tissue.he_prev, tissue.he_twin, tissue.cell_he, edges,
                           eligible, tissue.box.vector, *rule_args, model.vector,
                           model.shape_code, g.edge_vec,
-                          g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge, g.q_active, *log, 0, 0, *extra)
+                          g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge, g.q_active,
+                          *log, 0, 0, *extra)
         assert not extra[1].any()  # touched is left all zero
         results.append((n, tissue.positions, tissue.halfedge_table(), g.area, log[1][:n]))
     assert results[0][0] > 5, "too few flips: the test checks little"

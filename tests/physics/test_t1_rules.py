@@ -196,7 +196,8 @@ def test_sweep_leaves_the_geometry_of_the_final_mesh(rule, shape_tensor):
                       tissue.edges[::4].copy(), np.zeros(tissue.n_half_edges, np.int8),
                       tissue.box.vector, T1_RULES[rule], 0.15, 0.015,
                       model.vector, model.shape_code, geom.edge_vec, geom.edge_len,
-                      geom.edge_inv, geom.area, geom.perimeter, geom.q_edge, geom.q_active, *log, 0, 0, NO_DECISIONS, NO_DECISIONS)
+                      geom.edge_inv, geom.area, geom.perimeter, geom.q_edge, geom.q_active,
+                      *log, 0, 0, NO_DECISIONS, NO_DECISIONS)
     assert n > 0
     tissue.validate()
     full = model.geometry(tissue)

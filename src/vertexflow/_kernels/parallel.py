@@ -161,9 +161,9 @@ def _decide(he_cell, he_next, he_prev, he_twin, eligible, rule, new_length, inv_
     if eligible[h] == INELIGIBLE:
         return NOT_CANDIDATE
     c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
-    return KEEP if _trial_in_place(he_next, he_prev, he_twin, rule, h, new_length, inv_length, model,
-                                edge_vec, edge_len, edge_inv, area, perimeter, q_edge, c1, c2,
-                                c3, c4) else REJECT
+    keep = _trial_in_place(he_next, he_prev, he_twin, rule, h, new_length, inv_length, model,
+                           edge_vec, edge_len, edge_inv, area, perimeter, q_edge, c1, c2, c3, c4)
+    return KEEP if keep else REJECT
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -234,7 +234,8 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
             n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev,
                                      he_twin, cell_he, edges, eligible, box, t1_rule,
                                      t1_threshold, t1_new_length, params, shape_code, edge_vec,
-                                     edge_len, edge_inv, area, perimeter, q_edge, q_active, log_edge, log_cells, log_xy, log_step, n_logged,
+                                     edge_len, edge_inv, area, perimeter, q_edge, q_active,
+                                     log_edge, log_cells, log_xy, log_step, n_logged,
                                      first_step + k, decisions, touched)
             if n_logged > n_before:  # flips change which half-edges leave their vertices
                 update_outgoing(he_src, he_prev, he_twin, log_edge[n_before:n_logged],

@@ -578,8 +578,9 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     step walks its cells once; every flip made forgets the edges of its four cells
     (:func:`_forget_eligibility`).  Pass zeros for a mesh the memo has not seen.
 
-    ``edge_len`` and the other geometry arrays hold the geometry at the start of the sweep; the geometry
-    around every flip (and every tried and undone flip) is brought up to date at once,
+    ``edge_vec``, ``edge_len`` and the other geometry arrays hold the geometry at the
+    start of the sweep; the geometry around every flip (and every tried and undone flip)
+    is brought up to date at once,
     so that the arrays describe the mesh at the end of the sweep and later candidates see
     the moved vertices.  ``params`` and ``shape_code`` are the model's (forces and energy
     of the rules that test a flip).  The log arrays are filled from index ``n_logged``
