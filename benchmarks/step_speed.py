@@ -277,14 +277,10 @@ def _best(code: str, repeats: int, env: dict | None = None) -> tuple[float, floa
 def startup() -> dict:
     out = {"numba": _best(IMPORT.format(module="numba"), 5),
            "import": _best(IMPORT.format(module="vertexflow"), 5)}
-    colds = []
-    for _ in range(3):  # each cold start in an empty cache of its own
-        with tempfile.TemporaryDirectory() as cache:
-            env = {"NUMBA_CACHE_DIR": cache}
-            colds.append(_best(STARTUP, 1, env))
-            if len(colds) == 3:
-                out["warm"] = _best(STARTUP, 3, env)
-    out["cold"] = min(colds)
+    with tempfile.TemporaryDirectory() as root:
+        caches = [{"NUMBA_CACHE_DIR": str(Path(root) / str(k))} for k in range(3)]
+        out["cold"] = min(_best(STARTUP, 1, env) for env in caches)  # each cache empty
+        out["warm"] = _best(STARTUP, 3, caches[-1])
     return out
 
 

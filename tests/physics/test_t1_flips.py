@@ -6,7 +6,7 @@ import pytest
 
 import vertexflow as vf
 from vertexflow._kernels.t1 import can_flip
-from vertexflow.physics import flippable_edges, t1_flip
+from vertexflow.physics import apply_t1_rule, flippable_edges, t1_flip
 
 
 # ---------------------------------------------------------------------- T1 topology
@@ -82,6 +82,20 @@ def test_flip_moves_the_edge_and_sets_its_length():
     assert np.dot(d_after, d_before) == pytest.approx(0.0, abs=1e-12)  # rotated by 90 degrees
     new_mid = tissue.positions[a] + 0.5 * d_after
     np.testing.assert_allclose(tissue.box.displacement(mid, new_mid), 0.0, atol=1e-12)
+
+
+def test_t1_flip_is_the_sweeps_flip_bit_for_bit():
+    # t1_flip gives the kernel only the five edges the flip reads; the sweep passes its
+    # whole geometry: the flip must come out the same
+    tissue = vf.voronoi(80, seed=7)
+    for h in flippable_edges(tissue)[::7][:6]:
+        by_hand, by_sweep = tissue.copy(), tissue.copy()
+        t1_flip(by_hand, h, 0.05)
+        flips = apply_t1_rule(by_sweep, vf.VertexModel(), "fixed", threshold=10.0,
+                              new_length=0.05, edges=[h])
+        assert len(flips) == 1
+        np.testing.assert_array_equal(by_hand.positions, by_sweep.positions)
+        np.testing.assert_array_equal(by_hand.halfedge_table(), by_sweep.halfedge_table())
 
 
 def test_no_flip_leaves_a_cell_below_three_sides():

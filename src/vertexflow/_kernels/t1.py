@@ -118,6 +118,18 @@ def _vector(edge_vec, g):
     return edge_vec[g, 0], edge_vec[g, 1]
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _frame_of(edge_vec, edge_len, edge_inv, h, p1, n1, p2, n2):
+    """:func:`_flip_frame` of the edge ``h`` from the stored vectors of h and of the
+    half-edges ``p1, n1, p2, n2`` before and after it in C1 and its twin in C2.  Returns
+    ``(frame, vectors)``, the vectors ``(e, e_xa, e_bz, e_wb, e_ay)`` as loaded.  Every
+    load comes first: numba leaves reference counting in inlined code that indexes an
+    array inside a branch, which costs more than a T1 trial itself."""
+    vectors = (_vector(edge_vec, h), _vector(edge_vec, p1), _vector(edge_vec, n1),
+               _vector(edge_vec, p2), _vector(edge_vec, n2))
+    return _flip_frame(*vectors, edge_len[h], edge_inv[h]), vectors
+
+
 #: :func:`~vertexflow._kernels.box.wrap` as a call of its own, for the three points of a
 #: flip (straight-line calls: no loop or branch around them, see :func:`_refresh_flip`).
 _wrapped = inner_kernel(wrap.py_func)
@@ -149,9 +161,7 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     c3 = he_cell[v]
     c4 = he_cell[s]
     # geometry: rotate the edge about its midpoint, vertex a towards C1
-    px, py = _flip_frame(_vector(edge_vec, h), _vector(edge_vec, p1), _vector(edge_vec, n1),
-                         _vector(edge_vec, p2), _vector(edge_vec, n2), edge_len[h],
-                         edge_inv[h])[:2]
+    px, py = _frame_of(edge_vec, edge_len, edge_inv, h, p1, n1, p2, n2)[0][:2]
     mx = positions[a, 0] + 0.5 * edge_vec[h, 0]
     my = positions[a, 1] + 0.5 * edge_vec[h, 1]
     half = 0.5 * new_length
@@ -398,29 +408,23 @@ def _cell_load(model, cell):
 
 
 @inner_kernel
-def _edge_pull(fx, fy, left, right, ex, ey, inv):
-    """Add to ``(fx, fy)`` the force of one edge (vector ``e``, inverse length ``inv``,
-    cells ``left`` and ``right`` as their :func:`_cell_load`) on its source vertex: the
-    rule of :func:`~vertexflow._kernels.forces.distribute_forces`."""
-    sxx = 0.0 + left[0] - right[0]
-    sxy = 0.0 + left[1] - right[1]
-    syy = 0.0 + left[2] - right[2]
-    tt = 0.0 + left[3] + right[3]
-    fx += -0.5 * (sxx * ey - sxy * ex) + tt * ex * inv
-    fy += -0.5 * (sxy * ey - syy * ex) + tt * ey * inv
-    return fx, fy
+def _edge_pull(left, right, ex, ey, inv):
+    """The force ``(fx, fy)`` of one edge (vector ``e``, inverse length ``inv``, cells
+    ``left`` and ``right`` as their :func:`_cell_load`) on its source vertex: the rule of
+    :func:`~vertexflow._kernels.forces.distribute_forces`."""
+    sxx = left[0] - right[0]
+    sxy = left[1] - right[1]
+    syy = left[2] - right[2]
+    tt = left[3] + right[3]
+    return (-0.5 * (sxx * ey - sxy * ex) + tt * ex * inv,
+            -0.5 * (sxy * ey - syy * ex) + tt * ey * inv)
 
 
 @inner_kernel
 def _pull_along(left, right, ex, ey, inv, px, py):
     """The force of :func:`_edge_pull` (on the source vertex of the edge ``e``) projected
     on the unit vector ``(px, py)``."""
-    sxx = left[0] - right[0]
-    sxy = left[1] - right[1]
-    syy = left[2] - right[2]
-    tt = left[3] + right[3]
-    fx = -0.5 * (sxx * ey - sxy * ex) + tt * ex * inv
-    fy = -0.5 * (sxy * ey - syy * ex) + tt * ey * inv
+    fx, fy = _edge_pull(left, right, ex, ey, inv)
     return fx * px + fy * py
 
 
@@ -440,12 +444,13 @@ def _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area, perimeter
     while True:
         left = he_cell[g]
         right = he_cell[he_twin[g]]
-        fx, fy = _edge_pull(fx, fy,
-                            _cell_load(model, (area[left], perimeter[left], q_active[left, 0],
-                                               q_active[left, 1])),
-                            _cell_load(model, (area[right], perimeter[right], q_active[right, 0],
-                                               q_active[right, 1])),
-                            edge_vec[g, 0], edge_vec[g, 1], edge_inv[g])
+        pull = _edge_pull(_cell_load(model, (area[left], perimeter[left], q_active[left, 0],
+                                             q_active[left, 1])),
+                          _cell_load(model, (area[right], perimeter[right], q_active[right, 0],
+                                             q_active[right, 1])),
+                          edge_vec[g, 0], edge_vec[g, 1], edge_inv[g])
+        fx += pull[0]
+        fy += pull[1]
         g = he_twin[he_prev[g]]
         if g == g0:
             break
@@ -522,14 +527,9 @@ def _trial_inputs(he_next, he_prev, he_twin, h, edge_vec, edge_len, edge_inv, ar
     n1 = he_next[h]
     p2 = he_prev[t]
     n2 = he_next[t]
-    # every load first: numba leaves reference counting in inlined code that indexes an
-    # array inside a branch, which costs more than the trial itself
-    e = _vector(edge_vec, h)
-    e_xa = _vector(edge_vec, p1)
-    e_bz = _vector(edge_vec, n1)
-    e_wb = _vector(edge_vec, p2)
-    e_ay = _vector(edge_vec, n2)
-    px, py, x, z, w, y, ra, rb = _flip_frame(e, e_xa, e_bz, e_wb, e_ay, edge_len[h], edge_inv[h])
+    frame, (e, e_xa, e_bz, e_wb, e_ay) = _frame_of(edge_vec, edge_len, edge_inv, h, p1, n1, p2,
+                                                   n2)
+    px, py, x, z, w, y, ra, rb = frame
     return (px, py, x, z, w, y,
             _stored_segment(x, ra, e_xa[0], e_xa[1], edge_len[p1], edge_inv[p1]),
             _stored_segment(ra, rb, e[0], e[1], edge_len[h], edge_inv[h]),
@@ -580,9 +580,8 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
 
     ``edge_vec``, ``edge_len`` and the other geometry arrays hold the geometry at the
     start of the sweep; the geometry around every flip (and every tried and undone flip)
-    is brought up to date at once,
-    so that the arrays describe the mesh at the end of the sweep and later candidates see
-    the moved vertices.  ``params`` and ``shape_code`` are the model's (forces and energy
+    is brought up to date at once, so that the arrays describe the mesh at the end of the
+    sweep and later candidates see the moved vertices.  ``params`` and ``shape_code`` are the model's (forces and energy
     of the rules that test a flip).  The log arrays are filled from index ``n_logged``
     while there is room.  Returns ``(n_logged, bad)``: the new number of logged flips and
     a cell left inverted by a flip of an unconditional rule (or -1).
@@ -593,9 +592,9 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     :func:`vertexflow._kernels.parallel.trial_decisions`).
     It is used for a candidate none of whose four cells a flip of this sweep has changed
     (``touched``, int8 per cell, all zero on entry and on return): every input of the
-    trial (the six vertices, the four cells, the links of h) belongs to those cells, so
-    the decision is the one the sweep would compute, and the sweep is the same bit for
-    bit with or without them.  Until the sweep's first flip, every edge without a
+    trial (the five edge vectors at h, the four cells, the links of h) belongs to those
+    cells, so the decision is the one the sweep would compute, and the sweep is the same
+    bit for bit with or without them.  Until the sweep's first flip, every edge without a
     decision to keep is passed over at once (the mesh is the one decided on), which
     makes the serial sweep of a large tissue little more than a scan of ``decisions``.
     """

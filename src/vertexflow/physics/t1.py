@@ -58,7 +58,6 @@ from .._kernels.t1 import (DOUBLE, ENERGY, FIXED, LENGTHENING, LOG_CELLS, NO_DEC
                            flip_edge, t1_cells, t1_sweep)
 from ..defaults import DEFAULT_T1_RULE, T1_NEW_LENGTH_FACTOR, T1_THRESHOLD
 from ..errors import ParameterError
-from ..mesh import compute_geometry
 from ..validation import lookup
 
 #: The T1 rules (see the module docstring) and the integer codes the kernels use.
@@ -125,10 +124,25 @@ def t1_flip(tissue, half_edge: int, new_length: float) -> tuple[int, int, int, i
             "(flippable_edges(tissue) lists the edges that can be flipped)"
         )
     cells = t1_cells(tissue.he_cell, tissue.he_next, tissue.he_prev, tissue.he_twin, h)
-    geom = compute_geometry(tissue)
-    flip_edge(*_arrays(tissue), tissue.box.vector, geom.edge_vec, geom.edge_len, geom.edge_inv, h,
-              float(new_length))
+    flip_edge(*_arrays(tissue), tissue.box.vector, *_edges_at(tissue, h), h, float(new_length))
     return tuple(int(c) for c in cells)
+
+
+def _edges_at(tissue, h: int):
+    """``(edge_vec, edge_len, edge_inv)`` as the geometry pass fills them, for the five
+    half-edges :func:`flip_edge` reads (h and those before and after it and its twin);
+    the other entries are left unset, so that one flip costs O(1), not a geometry pass."""
+    t = tissue.he_twin[h]
+    around = np.array([h, tissue.he_prev[h], tissue.he_next[h], tissue.he_prev[t],
+                       tissue.he_next[t]])
+    n = tissue.n_half_edges
+    edge_vec, edge_len, edge_inv = np.empty((n, 2)), np.empty(n), np.empty(n)
+    vectors = tissue.box.displacement(tissue.positions[tissue.he_src[around]],
+                                      tissue.positions[tissue.he_tgt[around]])
+    edge_vec[around] = vectors
+    edge_len[around] = np.sqrt(vectors[:, 0] * vectors[:, 0] + vectors[:, 1] * vectors[:, 1])
+    edge_inv[around] = 1.0 / edge_len[around]
+    return edge_vec, edge_len, edge_inv
 
 
 def apply_t1_rule(tissue, model, rule: str = DEFAULT_T1_RULE, threshold: float = T1_THRESHOLD,
