@@ -121,12 +121,14 @@ def test_the_thread_count_is_checked():
 
 @pytest.mark.parametrize("rule", ["lengthening", "energy"])
 def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
-    from vertexflow._kernels.t1 import KEEP, NO_DECISIONS, REJECT, UNDECIDED, t1_sweep
+    from vertexflow._kernels.t1 import (KEEP, NO_DECISIONS, REJECT, UNDECIDED, t1_sweep,
+                                        trial_decisions)
     from vertexflow.physics import T1_RULES
 
     model = vf.VertexModel(beta=0.3)
     results = []
-    for precomputed in (False, True, "undecided"):
+    deciders = {"serial": trial_decisions, "threads": parallel.trial_decisions_parallel}
+    for precomputed in (False, "serial", "threads", "undecided"):
         tissue = vf.voronoi(150, seed=6)
         g = model.geometry(tissue)
         edges = tissue.edges
@@ -138,10 +140,10 @@ def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
                      np.zeros(tissue.n_cells, np.int8))
         elif precomputed:
             decisions = np.empty(edges.shape[0], np.int8)
-            parallel.trial_decisions(tissue.he_cell, tissue.he_next, tissue.he_prev,
-                                     tissue.he_twin, edges, eligible, *rule_args, model.vector,
-                                     g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter,
-                                     g.q_edge, decisions)
+            deciders[precomputed](tissue.he_cell, tissue.he_next, tissue.he_prev,
+                                  tissue.he_twin, edges, eligible, *rule_args, model.vector,
+                                  g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter,
+                                  g.q_edge, decisions)
             assert (decisions == KEEP).sum() > 5 and (decisions == REJECT).sum() > 5
             touched = np.zeros(tissue.n_cells, np.int8)
             extra = (decisions, touched)

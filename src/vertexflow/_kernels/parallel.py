@@ -10,8 +10,8 @@ output from one thread only and sums nothing across threads:
   cell is a ``min`` reduction, exact in any order;
 * the T1 sweep stays serial, but the in-place trials of its candidates (nearly all of
   its work in the rhombile and fluid regimes, where hundreds of collapsed edges are
-  tested every step and few flip) are evaluated beforehand on threads, when there is more
-  than one (:func:`trial_decisions`); the sweep uses them wherever no flip has changed the
+  tested every step and few flip) are evaluated beforehand on threads
+  (:func:`trial_decisions_parallel`); the sweep uses them wherever no flip has changed the
   candidate's cells, so it makes the same flips as the serial one, bit for bit;
 * forces are *gathered*: every vertex sums the forces of the edges around it, in the
   order of its outgoing half-edges starting from the smallest index (a canonical order
@@ -30,11 +30,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange, uint64
 
-from .forces import A0, BETA, K_A, K_P, P0, cell_coefficients, edge_force
+from .forces import cell_coefficients, edge_force
 from .geometry import _edge_shape, _inertia_q, update_edge
 from .integrate import BAD_CELL, LOG_FULL, OK
-from .t1 import (ELIGIBLE, ENERGY, INELIGIBLE, KEEP, LENGTHENING, NOT_CANDIDATE, REJECT,
-                 UNDECIDED, UNKNOWN, _trial_in_place, can_flip, t1_cells, t1_sweep)
+from .t1 import ENERGY, LENGTHENING, UNDECIDED, _decide_block, t1_sweep
 
 # numba inlines these into the parallel loops (LLVM does not inline calls there, and a
 # call per edge or cell passing arrays costs more than the work)
@@ -150,39 +149,24 @@ def forces_parallel(he_cell, he_prev, he_twin, edges, edge_vec, edge_inv, area, 
         forces[i, 1] = fy
 
 
-@njit(cache=True, error_model="numpy")
-def _decide(he_cell, he_next, he_prev, he_twin, eligible, rule, new_length, inv_length, model,
-            edge_vec, edge_len, edge_inv, area, perimeter, q_edge, h):
-    """The in-place trial of the short edge ``h``: ``KEEP``, ``REJECT`` or
-    ``NOT_CANDIDATE`` (not eligible).  A compiled call of its own: numba's parfor passes
-    reject the trial inlined."""
-    if eligible[h] == UNKNOWN:
-        eligible[h] = ELIGIBLE if can_flip(he_cell, he_next, he_prev, he_twin, h) else INELIGIBLE
-    if eligible[h] == INELIGIBLE:
-        return NOT_CANDIDATE
-    c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
-    keep = _trial_in_place(he_next, he_prev, he_twin, rule, h, new_length, inv_length, model,
-                           edge_vec, edge_len, edge_inv, area, perimeter, q_edge, c1, c2, c3, c4)
-    return KEEP if keep else REJECT
+#: Entries of ``edges`` per block of :func:`trial_decisions_parallel` (a few hundred
+#: candidates in the rhombile and fluid regimes, a few chunks of trials).
+TRIAL_BLOCK = 4096
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, threshold,
-                    new_length, params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
-                    decisions):
-    """Fill ``decisions`` (int8, one per entry of ``edges``) with the in-place trial of
-    every eligible edge shorter than ``threshold`` (``KEEP``, ``REJECT``, or
-    ``NOT_CANDIDATE``), on the current state; fills the eligibility memo as the sweep
-    would."""
-    model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
-    inv_length = 1.0 / new_length
-    for k in prange(edges.shape[0]):
-        decision = NOT_CANDIDATE
-        if edge_len[edges[k]] < threshold:
-            decision = _decide(he_cell, he_next, he_prev, he_twin, eligible, rule, new_length,
-                               inv_length, model, edge_vec, edge_len, edge_inv, area, perimeter,
-                               q_edge, edges[k])
-        decisions[k] = decision
+def trial_decisions_parallel(he_cell, he_next, he_prev, he_twin, edges, eligible, rule,
+                             threshold, new_length, params, edge_vec, edge_len, edge_inv, area,
+                             perimeter, q_edge, decisions):
+    """:func:`~vertexflow._kernels.t1.trial_decisions` (same arguments) on threads, one
+    block of :data:`TRIAL_BLOCK` edges per iteration: every decision and every entry of
+    the eligibility memo is written by the iteration of its edge, so the result does not
+    depend on the blocks or threads."""
+    n_blocks = (edges.shape[0] + TRIAL_BLOCK - 1) // TRIAL_BLOCK
+    for b in prange(n_blocks):
+        _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, threshold,
+                      new_length, params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
+                      decisions, b * TRIAL_BLOCK, min((b + 1) * TRIAL_BLOCK, edges.shape[0]))
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -200,11 +184,9 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
                      edges, box, params, shape_code, dt_over_gamma, strain_step, n_steps,
                      t1_rule, t1_threshold, t1_new_length, edge_vec, edge_len, edge_inv, area,
                      perimeter, q_edge, q_active, centre, log_edge, log_cells, log_xy, log_step,
-                     n_logged, first_step, trials_first):
+                     n_logged, first_step):
     """:func:`~vertexflow._kernels.integrate.advance` (same arguments, same returns) with
-    the passes of this module; the thread count is numba's (``numba.set_num_threads``).
-    ``trials_first``: evaluate the T1 trials beforehand (:func:`trial_decisions`; worth it
-    on more than one thread only, the flips are the same either way)."""
+    the passes of this module; the thread count is numba's (``numba.set_num_threads``)."""
     capacity = log_edge.shape[0]
     n_verts = positions.shape[0]
     eligible = np.zeros(he_src.shape[0], dtype=np.int8)
@@ -215,7 +197,7 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
     pull = np.empty((he_src.shape[0], 2))
     decisions = np.empty(edges.shape[0], dtype=np.int8)
     touched = np.zeros(cell_he.shape[0], dtype=np.int8)
-    trials = (t1_rule == LENGTHENING or t1_rule == ENERGY) and shape_code == 0 and trials_first
+    trials = (t1_rule == LENGTHENING or t1_rule == ENERGY) and shape_code == 0
     outgoing_half_edges(he_src, vert_he)
     for k in range(n_steps):
         bad, n_short = geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he,
@@ -226,9 +208,9 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
         if n_short > 0:
             n_before = n_logged
             if trials:
-                trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, t1_rule,
-                                t1_threshold, t1_new_length, params, edge_vec, edge_len,
-                                edge_inv, area, perimeter, q_edge, decisions)
+                trial_decisions_parallel(he_cell, he_next, he_prev, he_twin, edges, eligible,
+                                         t1_rule, t1_threshold, t1_new_length, params, edge_vec,
+                                         edge_len, edge_inv, area, perimeter, q_edge, decisions)
             else:
                 decisions[:] = UNDECIDED
             n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev,

@@ -12,6 +12,10 @@ from .box import wrap
 from .forces import A0, BETA, K_A, K_P, P0
 from .geometry import _edge_shape, _inertia_q, update_edge
 
+#: The decorator of the scalar helpers of the T1 trial: numba inlines them into the loop of
+#: :func:`decide_trials`, which LLVM then vectorizes (calls to them it would not).
+_scalar = njit(cache=True, inline="always", error_model="numpy")
+
 #: Columns of the flip log kept by the kernels: half-edge, four cells, midpoint x, y.
 LOG_CELLS = 4
 
@@ -79,7 +83,7 @@ def can_flip(he_cell, he_next, he_prev, he_twin, h):
     return _n_sides(he_next, h) > 3 and _n_sides(he_next, t) > 3
 
 
-@inner_kernel
+@_scalar
 def _flip_frame(e, e_xa, e_bz, e_wb, e_ay, length, inv):
     """The unit vector ``(px, py)`` along which a flip of the edge a -> b places vertex a
     (b goes the other way), and the six points x, z, w, y, a, b as offsets ``(dx, dy)``
@@ -88,10 +92,12 @@ def _flip_frame(e, e_xa, e_bz, e_wb, e_ay, length, inv):
     after h in C1 and its twin in C2).  Returns ``(px, py, x, z, w, y, a, b)``.
 
     ``p`` is the edge turned by +90 degrees, i.e. towards C1, checked against the side of
-    C1 seen from the neighbours, ``(x + z) - (y + w)``.  Everything follows from the
-    stored edge vectors (the minimum images of the geometry pass), so the frame takes no
-    square root, division or periodic image: a = -e/2, b = e/2, x = a - e(x -> a),
-    z = b + e(b -> z), w = b - e(w -> b), y = a + e(a -> y)."""
+    C1 seen from the neighbours, ``(x + z) - (y + w)``; for an edge of zero length it is
+    that side's unit vector.  Everything follows from the stored edge vectors (the
+    minimum images of the geometry pass), so the frame takes no periodic image: a = -e/2,
+    b = e/2, x = a - e(x -> a), z = b + e(b -> z), w = b - e(w -> b), y = a + e(a -> y).
+    Both directions are computed and one is selected, without a branch, so that a loop of
+    trials vectorizes (:func:`decide_trials`)."""
     hx = 0.5 * e[0]
     hy = 0.5 * e[1]
     x = (-hx - e_xa[0], -hy - e_xa[1])
@@ -100,16 +106,14 @@ def _flip_frame(e, e_xa, e_bz, e_wb, e_ay, length, inv):
     y = (-hx + e_ay[0], -hy + e_ay[1])
     sx = (x[0] + z[0]) - (y[0] + w[0])
     sy = (x[1] + z[1]) - (y[1] + w[1])
-    if length > 0.0:
-        px = -e[1] * inv
-        py = e[0] * inv
-        if px * sx + py * sy < 0.0:  # the edge has turned through zero length
-            px = -px
-            py = -py
-    else:
-        norm = np.sqrt(sx * sx + sy * sy)
-        px = sx / norm
-        py = sy / norm
+    px = -e[1] * inv
+    py = e[0] * inv
+    turned = px * sx + py * sy < 0.0  # the edge has turned through zero length
+    px = -px if turned else px
+    py = -py if turned else py
+    norm = np.sqrt(sx * sx + sy * sy)
+    px = px if length > 0.0 else sx / norm
+    py = py if length > 0.0 else sy / norm
     return px, py, x, z, w, y, (-hx, -hy), (hx, hy)
 
 
@@ -121,13 +125,15 @@ def _vector(edge_vec, g):
 @njit(cache=True, inline="always", error_model="numpy")
 def _frame_of(edge_vec, edge_len, edge_inv, h, p1, n1, p2, n2):
     """:func:`_flip_frame` of the edge ``h`` from the stored vectors of h and of the
-    half-edges ``p1, n1, p2, n2`` before and after it in C1 and its twin in C2.  Returns
-    ``(frame, vectors)``, the vectors ``(e, e_xa, e_bz, e_wb, e_ay)`` as loaded.  Every
-    load comes first: numba leaves reference counting in inlined code that indexes an
-    array inside a branch, which costs more than a T1 trial itself."""
-    vectors = (_vector(edge_vec, h), _vector(edge_vec, p1), _vector(edge_vec, n1),
-               _vector(edge_vec, p2), _vector(edge_vec, n2))
-    return _flip_frame(*vectors, edge_len[h], edge_inv[h]), vectors
+    half-edges ``p1, n1, p2, n2`` before and after it in C1 and its twin in C2 (the loads
+    that :func:`_gather_trial` copies for a trial).  Every load comes first: numba leaves
+    reference counting in inlined code that indexes an array inside a branch."""
+    e = _vector(edge_vec, h)
+    e_xa = _vector(edge_vec, p1)
+    e_bz = _vector(edge_vec, n1)
+    e_wb = _vector(edge_vec, p2)
+    e_ay = _vector(edge_vec, n2)
+    return _flip_frame(e, e_xa, e_bz, e_wb, e_ay, edge_len[h], edge_inv[h])
 
 
 #: :func:`~vertexflow._kernels.box.wrap` as a call of its own, for the three points of a
@@ -161,7 +167,7 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     c3 = he_cell[v]
     c4 = he_cell[s]
     # geometry: rotate the edge about its midpoint, vertex a towards C1
-    px, py = _frame_of(edge_vec, edge_len, edge_inv, h, p1, n1, p2, n2)[0][:2]
+    px, py = _frame_of(edge_vec, edge_len, edge_inv, h, p1, n1, p2, n2)[:2]
     mx = positions[a, 0] + 0.5 * edge_vec[h, 0]
     my = positions[a, 1] + 0.5 * edge_vec[h, 1]
     half = 0.5 * new_length
@@ -351,7 +357,7 @@ def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, sha
     return bad
 
 
-@inner_kernel
+@_scalar
 def _segment(x0, y0, x1, y1):
     """Shoelace term ``r0 x r1``, length, edge-tensor terms ``(e_x^2, e_x e_y)/l`` and
     inverse length of the new segment r0 -> r1, taken as the geometry pass takes them
@@ -365,7 +371,7 @@ def _segment(x0, y0, x1, y1):
     return x0 * y1 - x1 * y0, length, ex * ex * inv, ex * ey * inv, inv
 
 
-@inner_kernel
+@_scalar
 def _stored_segment(r0, r1, ex, ey, length, inv):
     """The path sums (shoelace, length, S_xx, S_xy) of :func:`_segment` for an existing
     edge r0 -> r1 from its stored vector ``(ex, ey)``, length and inverse length: the very
@@ -373,19 +379,19 @@ def _stored_segment(r0, r1, ex, ey, length, inv):
     return r0[0] * r1[1] - r1[0] * r0[1], length, ex * ex * inv, ex * ey * inv
 
 
-@inner_kernel
+@_scalar
 def _reversed(seg):
     """The path sums (shoelace, length, S_xx, S_xy) of a segment run backwards."""
     return -seg[0], seg[1], seg[2], seg[3]
 
 
-@inner_kernel
+@_scalar
 def _add(total, seg):
     """Path sums (shoelace, length, S_xx, S_xy) extended by one segment."""
     return total[0] + seg[0], total[1] + seg[1], total[2] + seg[2], total[3] + seg[3]
 
 
-@inner_kernel
+@_scalar
 def _changed_cell(cell, old, new):
     """Area, perimeter and edge tensor (Q_xx, Q_xy) of a cell given as (A, P, Q_xx, Q_xy)
     once the boundary path whose segment sums are ``old`` (shoelace, length, S_xx, S_xy)
@@ -398,7 +404,7 @@ def _changed_cell(cell, old, new):
     return a, p, sxx * inv_p - 0.5, sxy * inv_p
 
 
-@inner_kernel
+@_scalar
 def _cell_load(model, cell):
     """Stress ``K_A (A - A0) I - beta Q`` as (xx, xy, yy) and tension ``K_P (P - P0)`` of a
     cell given as (A, P, Q_xx, Q_xy); ``model`` is the parameter vector as a tuple."""
@@ -407,7 +413,7 @@ def _cell_load(model, cell):
             pressure + model[BETA] * cell[2], model[K_P] * (cell[1] - model[P0]))
 
 
-@inner_kernel
+@_scalar
 def _edge_pull(left, right, ex, ey, inv):
     """The force ``(fx, fy)`` of one edge (vector ``e``, inverse length ``inv``, cells
     ``left`` and ``right`` as their :func:`_cell_load`) on its source vertex: the rule of
@@ -420,7 +426,7 @@ def _edge_pull(left, right, ex, ey, inv):
             -0.5 * (sxy * ey - syy * ex) + tt * ey * inv)
 
 
-@inner_kernel
+@_scalar
 def _pull_along(left, right, ex, ey, inv, px, py):
     """The force of :func:`_edge_pull` (on the source vertex of the edge ``e``) projected
     on the unit vector ``(px, py)``."""
@@ -428,7 +434,7 @@ def _pull_along(left, right, ex, ey, inv, px, py):
     return fx * px + fy * py
 
 
-@inner_kernel
+@_scalar
 def _cell_energy(model, a, p):
     return 0.5 * model[K_A] * (a - model[A0]) ** 2 + 0.5 * model[K_P] * (p - model[P0]) ** 2
 
@@ -466,13 +472,90 @@ def _local_energy(area, perimeter, model, cells):
     return e
 
 
-@inner_kernel
-def _keeps_flip(rule, length, inv_length, model, inputs):
-    """The decision of :func:`_trial_in_place` from the scalars of :func:`_trial_inputs`
-    and the new edge length and its inverse.  It takes no arrays, so it compiles on its
-    own and LLVM inlines it (numba's own inlining of this much code costs seconds of
-    compilation)."""
-    px, py, x, z, w, y, xa, ab, bz, wb, ay, cell1, cell2, cell3, cell4 = inputs
+#: Rows of a column of trial inputs (:func:`_gather_trial`): for the half-edges h, p1, n1,
+#: p2, n2 (the edge and its neighbours in C1 and C2) the stored vector, length and inverse
+#: length, then for the cells C1..C4 the area, perimeter and edge tensor (Q_xx, Q_xy).
+TRIAL_ROWS = 36
+
+#: Columns of the buffer of trial inputs that :func:`trial_decisions` fills and decides at
+#: once: 18 kB, which stays in the first-level cache.
+TRIAL_CHUNK = 64
+
+
+@_scalar
+def _put_edge(inp, row, k, edge_vec, edge_len, edge_inv, g):
+    inp[row, k] = edge_vec[g, 0]
+    inp[row + 1, k] = edge_vec[g, 1]
+    inp[row + 2, k] = edge_len[g]
+    inp[row + 3, k] = edge_inv[g]
+
+
+@_scalar
+def _put_cell(inp, row, k, area, perimeter, q_edge, c):
+    inp[row, k] = area[c]
+    inp[row + 1, k] = perimeter[c]
+    inp[row + 2, k] = q_edge[c, 0]
+    inp[row + 3, k] = q_edge[c, 1]
+
+
+@_scalar
+def _gather_trial(he_next, he_prev, he_twin, h, edge_vec, edge_len, edge_inv, area, perimeter,
+                  q_edge, c1, c2, c3, c4, inp, k):
+    """Copy everything the trial of a flip of ``h`` reads from the mesh into column ``k``
+    of ``inp`` (:data:`TRIAL_ROWS`, n): straight-line loads, nothing computed."""
+    t = he_twin[h]
+    _put_edge(inp, 0, k, edge_vec, edge_len, edge_inv, h)
+    _put_edge(inp, 4, k, edge_vec, edge_len, edge_inv, he_prev[h])
+    _put_edge(inp, 8, k, edge_vec, edge_len, edge_inv, he_next[h])
+    _put_edge(inp, 12, k, edge_vec, edge_len, edge_inv, he_prev[t])
+    _put_edge(inp, 16, k, edge_vec, edge_len, edge_inv, he_next[t])
+    _put_cell(inp, 20, k, area, perimeter, q_edge, c1)
+    _put_cell(inp, 24, k, area, perimeter, q_edge, c2)
+    _put_cell(inp, 28, k, area, perimeter, q_edge, c3)
+    _put_cell(inp, 32, k, area, perimeter, q_edge, c4)
+
+
+@_scalar
+def _column_edge(inp, row, k):
+    return (inp[row, k], inp[row + 1, k]), inp[row + 2, k], inp[row + 3, k]
+
+
+@_scalar
+def _column_cell(inp, row, k):
+    return inp[row, k], inp[row + 1, k], inp[row + 2, k], inp[row + 3, k]
+
+
+@_scalar
+def _keeps_flip(rule, length, inv_length, model, inp, k):
+    """Whether ``rule`` (lengthening or energy) keeps the flip whose inputs are column
+    ``k`` of ``inp`` (:func:`_gather_trial`) to the new edge length ``length``
+    (``inv_length`` its inverse), for the edge shape tensor.
+
+    The flip changes four boundary paths (vertex a moves to ``a' = m + (length/2) p``,
+    b to ``b' = m - (length/2) p``; see the figure of the module docstring):
+    C1 ``x a b z -> x a' z``, C2 ``w b a y -> w b' y``, C3 ``y a x -> y b' a' x`` and
+    C4 ``z b w -> z a' b' w``.  The new areas, perimeters and edge tensors of the four
+    cells follow from the old ones and the segment sums of the old paths (the stored
+    edges, :func:`_stored_segment`) and the new ones (four square roots; the new edge has
+    the known length); the forces on a' and b' from the three edges at each.  Gives the
+    same answer as making the flip and measuring, up to round-off (:func:`t1_sweep` does
+    that for the inertia shape tensors).  Straight-line code with selects for branches,
+    both rules evaluated, so that a loop over columns vectorizes."""
+    e, len_h, inv_h = _column_edge(inp, 0, k)
+    e_xa, len_xa, inv_xa = _column_edge(inp, 4, k)
+    e_bz, len_bz, inv_bz = _column_edge(inp, 8, k)
+    e_wb, len_wb, inv_wb = _column_edge(inp, 12, k)
+    e_ay, len_ay, inv_ay = _column_edge(inp, 16, k)
+    cell1 = _column_cell(inp, 20, k)
+    cell2 = _column_cell(inp, 24, k)
+    cell3 = _column_cell(inp, 28, k)
+    cell4 = _column_cell(inp, 32, k)
+    px, py, x, z, w, y, ra, rb = _flip_frame(e, e_xa, e_bz, e_wb, e_ay, len_h, inv_h)
+    xa = _stored_segment(x, ra, e_xa[0], e_xa[1], len_xa, inv_xa)
+    ab = _stored_segment(ra, rb, e[0], e[1], len_h, inv_h)
+    bz = _stored_segment(rb, z, e_bz[0], e_bz[1], len_bz, inv_bz)
+    wb = _stored_segment(w, rb, e_wb[0], e_wb[1], len_wb, inv_wb)
+    ay = _stored_segment(ra, y, e_ay[0], e_ay[1], len_ay, inv_ay)
     half = 0.5 * length
     a2 = (half * px, half * py)
     b2 = (-half * px, -half * py)
@@ -488,16 +571,13 @@ def _keeps_flip(rule, length, inv_length, model, inputs):
                        _add(_add(_reversed(b2y), b2a2), _reversed(xa2)))
     n4 = _changed_cell(cell4, _add(_reversed(bz), _reversed(wb)),
                        _add(_add(_reversed(a2z), _reversed(b2a2)), _reversed(wb2)))
-    for cell in (n1, n2, n3, n4):
-        if not (cell[0] > 0.0 and np.isfinite(cell[0])):
-            return False
-    if rule == ENERGY:
-        e_old = 0.0
-        e_new = 0.0
-        for old, cell in ((cell1, n1), (cell2, n2), (cell3, n3), (cell4, n4)):
-            e_old += _cell_energy(model, old[0], old[1])
-            e_new += _cell_energy(model, cell[0], cell[1])
-        return e_new < e_old
+    # every new area positive and finite (a NaN fails both comparisons)
+    valid = ((n1[0] > 0.0) & (n1[0] < np.inf) & (n2[0] > 0.0) & (n2[0] < np.inf)
+             & (n3[0] > 0.0) & (n3[0] < np.inf) & (n4[0] > 0.0) & (n4[0] < np.inf))
+    e_old = (_cell_energy(model, cell1[0], cell1[1]) + _cell_energy(model, cell2[0], cell2[1])
+             + _cell_energy(model, cell3[0], cell3[1]) + _cell_energy(model, cell4[0], cell4[1]))
+    e_new = (_cell_energy(model, n1[0], n1[1]) + _cell_energy(model, n2[0], n2[1])
+             + _cell_energy(model, n3[0], n3[1]) + _cell_energy(model, n4[0], n4[1]))
     # The new edge lengthens if (F_b' - F_a') . (b' - a') > 0, i.e. (F_b' - F_a') . p < 0
     # (b' - a' = -length p).  Of the three edges at a' (to x, z, b') and at b' (to y, w,
     # a'), the new edge pulls both ends alike but for its tension, which adds
@@ -511,57 +591,74 @@ def _keeps_flip(rule, length, inv_length, model, inputs):
              - _pull_along(s3, s1, x[0] - a2[0], x[1] - a2[1], xa2[4], px, py)
              - _pull_along(s1, s4, z[0] - a2[0], z[1] - a2[1], a2z[4], px, py)
              + 2.0 * (s3[3] + s4[3]))
-    return along < 0.0
+    # e_new - e_old < 0 exactly when e_new < e_old (IEEE subtraction of finite numbers is
+    # zero only for equal ones; an infinity or NaN fails both)
+    score = e_new - e_old if rule == ENERGY else along
+    return valid & (score < 0.0)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _trial_inputs(he_next, he_prev, he_twin, h, edge_vec, edge_len, edge_inv, area, perimeter,
-                  q_edge, c1, c2, c3, c4):
-    """Everything the trial of a flip of ``h`` reads from the mesh, as the tuple
-    ``(px, py, x, z, w, y, xa, ab, bz, wb, ay, cell1, cell2, cell3, cell4)``: the flip
-    direction and the points relative to the edge midpoint (:func:`_flip_frame`), the
-    path sums of the five old segments x -> a, a -> b, b -> z, w -> b, a -> y
-    (:func:`_stored_segment`) and the four cells C1..C4 as (A, P, Q_xx, Q_xy)."""
-    t = he_twin[h]
-    p1 = he_prev[h]
-    n1 = he_next[h]
-    p2 = he_prev[t]
-    n2 = he_next[t]
-    frame, (e, e_xa, e_bz, e_wb, e_ay) = _frame_of(edge_vec, edge_len, edge_inv, h, p1, n1, p2,
-                                                   n2)
-    px, py, x, z, w, y, ra, rb = frame
-    return (px, py, x, z, w, y,
-            _stored_segment(x, ra, e_xa[0], e_xa[1], edge_len[p1], edge_inv[p1]),
-            _stored_segment(ra, rb, e[0], e[1], edge_len[h], edge_inv[h]),
-            _stored_segment(rb, z, e_bz[0], e_bz[1], edge_len[n1], edge_inv[n1]),
-            _stored_segment(w, rb, e_wb[0], e_wb[1], edge_len[p2], edge_inv[p2]),
-            _stored_segment(ra, y, e_ay[0], e_ay[1], edge_len[n2], edge_inv[n2]),
-            (area[c1], perimeter[c1], q_edge[c1, 0], q_edge[c1, 1]),
-            (area[c2], perimeter[c2], q_edge[c2, 0], q_edge[c2, 1]),
-            (area[c3], perimeter[c3], q_edge[c3, 0], q_edge[c3, 1]),
-            (area[c4], perimeter[c4], q_edge[c4, 0], q_edge[c4, 1]))
+@inner_kernel
+def decide_trials(rule, length, inv_length, params, inp, n, keep):
+    """``keep[k]`` = :func:`_keeps_flip` of column ``k`` of ``inp``, for ``k < n``: the
+    trials of a chunk of candidates at once, in one loop that LLVM vectorizes (four
+    trials a step, about four times faster than one after the other)."""
+    model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
+    for k in range(n):
+        keep[k] = _keeps_flip(rule, length, inv_length, model, inp, k)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _trial_in_place(he_next, he_prev, he_twin, rule, h, length, inv_length, model, edge_vec,
-                    edge_len, edge_inv, area, perimeter, q_edge, c1, c2, c3, c4):
-    """Whether ``rule`` (lengthening or energy) keeps the flip of ``h`` to ``length``
-    (``inv_length`` its inverse), for the edge shape tensor, computed without touching
-    the mesh.
+@inner_kernel
+def _settle(rule, new_length, inv_length, params, inp, n, keep, column_of, decisions):
+    """Decide the ``n`` gathered trials and write each to the entry of ``decisions`` its
+    column stands for (``column_of``)."""
+    decide_trials(rule, new_length, inv_length, params, inp, n, keep)
+    for j in range(n):
+        decisions[column_of[j]] = KEEP if keep[j] else REJECT
 
-    The flip changes four boundary paths (vertex a moves to ``a' = m + (length/2) p``,
-    b to ``b' = m - (length/2) p``; see the figure of the module docstring):
-    C1 ``x a b z -> x a' z``, C2 ``w b a y -> w b' y``, C3 ``y a x -> y b' a' x`` and
-    C4 ``z b w -> z a' b' w``.  The new areas, perimeters and edge tensors of the four
-    cells follow from the old ones and the segment sums of the old paths (the stored
-    edges) and the new ones (four square roots; the new edge has the known length); the
-    forces on a' and b' from the three edges at each (:func:`_keeps_flip`).  Gives the
-    same answer as making the flip and measuring, up to round-off (:func:`t1_sweep` does
-    that for the inertia shape tensors).
-    """
-    return _keeps_flip(rule, length, inv_length, model,
-                       _trial_inputs(he_next, he_prev, he_twin, h, edge_vec, edge_len, edge_inv,
-                                     area, perimeter, q_edge, c1, c2, c3, c4))
+
+@inner_kernel
+def _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, threshold,
+                  new_length, params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
+                  decisions, first, last):
+    """:func:`trial_decisions` for the entries ``first <= k < last`` of ``edges``: the
+    candidates are gathered :data:`TRIAL_CHUNK` at a time and decided together."""
+    inp = np.empty((TRIAL_ROWS, TRIAL_CHUNK))
+    keep = np.empty(TRIAL_CHUNK, dtype=np.bool_)
+    column_of = np.empty(TRIAL_CHUNK, dtype=np.int64)
+    inv_length = 1.0 / new_length
+    n = 0
+    for k in range(first, last):
+        decisions[k] = NOT_CANDIDATE
+        h = edges[k]
+        if edge_len[h] >= threshold:
+            continue
+        if eligible[h] == UNKNOWN:
+            eligible[h] = ELIGIBLE if can_flip(he_cell, he_next, he_prev, he_twin, h) else INELIGIBLE
+        if eligible[h] == INELIGIBLE:
+            continue
+        c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
+        _gather_trial(he_next, he_prev, he_twin, h, edge_vec, edge_len, edge_inv, area,
+                      perimeter, q_edge, c1, c2, c3, c4, inp, n)
+        column_of[n] = k
+        n += 1
+        if n == TRIAL_CHUNK:
+            _settle(rule, new_length, inv_length, params, inp, n, keep, column_of, decisions)
+            n = 0
+    _settle(rule, new_length, inv_length, params, inp, n, keep, column_of, decisions)
+
+
+@njit(cache=True, error_model="numpy")
+def trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, threshold,
+                    new_length, params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
+                    decisions):
+    """Fill ``decisions`` (int8, one per entry of ``edges``) with the trial of every
+    eligible edge shorter than ``threshold`` on the current state (``KEEP`` or
+    ``REJECT``; ``NOT_CANDIDATE`` for the others) for ``rule`` (lengthening or energy)
+    and the edge shape tensor; fills the eligibility memo as :func:`t1_sweep` does.
+    :func:`t1_sweep` then uses them wherever no flip has changed the candidate's cells."""
+    _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, threshold,
+                  new_length, params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
+                  decisions, 0, edges.shape[0])
 
 
 @njit(cache=True, error_model="numpy")
@@ -581,15 +678,15 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     ``edge_vec``, ``edge_len`` and the other geometry arrays hold the geometry at the
     start of the sweep; the geometry around every flip (and every tried and undone flip)
     is brought up to date at once, so that the arrays describe the mesh at the end of the
-    sweep and later candidates see the moved vertices.  ``params`` and ``shape_code`` are the model's (forces and energy
-    of the rules that test a flip).  The log arrays are filled from index ``n_logged``
+    sweep and later candidates see the moved vertices.  ``params`` and ``shape_code`` are
+    the model's (forces and energy of the rules that test a flip).  The log arrays are filled from index ``n_logged``
     while there is room.  Returns ``(n_logged, bad)``: the new number of logged flips and
     a cell left inverted by a flip of an unconditional rule (or -1).
 
     ``decisions`` (int8, one per entry of ``edges``, or empty for none) holds the
     in-place trial of every candidate evaluated before the sweep on its starting state
-    (``KEEP``, ``REJECT``, ``UNDECIDED`` or ``NOT_CANDIDATE``;
-    :func:`vertexflow._kernels.parallel.trial_decisions`).
+    (``KEEP``, ``REJECT``, ``UNDECIDED`` or ``NOT_CANDIDATE``; :func:`trial_decisions`,
+    which decides them a chunk at a time, four times faster than one by one).
     It is used for a candidate none of whose four cells a flip of this sweep has changed
     (``touched``, int8 per cell, all zero on entry and on return): every input of the
     trial (the five edge vectors at h, the four cells, the links of h) belongs to those
@@ -605,6 +702,8 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     saved_cell = np.empty(4, dtype=np.int64)
     saved_pos = np.empty((2, 2))
     saved_geo = np.empty((N_LOCAL + 4, 6))
+    trial_inp = np.empty((TRIAL_ROWS, 1))
+    trial_keep = np.empty(1, dtype=np.bool_)
     model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
     thr2 = threshold * threshold
     inv_length = 1.0 / new_length
@@ -646,9 +745,10 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
                     touched[c1] or touched[c2] or touched[c3] or touched[c4]):
                 keep = decisions[k] == KEEP
             else:
-                keep = _trial_in_place(he_next, he_prev, he_twin, rule, h, length, inv_length,
-                                       model, edge_vec, edge_len, edge_inv, area, perimeter,
-                                       q_edge, c1, c2, c3, c4)
+                _gather_trial(he_next, he_prev, he_twin, h, edge_vec, edge_len, edge_inv, area,
+                              perimeter, q_edge, c1, c2, c3, c4, trial_inp, 0)
+                decide_trials(rule, length, inv_length, params, trial_inp, 1, trial_keep)
+                keep = trial_keep[0]
             if not keep:
                 continue
             tested = False  # decided: make the flip
