@@ -6,8 +6,7 @@ One step from step s to s + 1 (docs/model.md, "Dynamics", ``gamma dr_i/dt = F_i`
    a cell with non-positive or non-finite area stops the run (status ``BAD_CELL``);
 2. T1 sweep, if any edge is shorter than Delta_T1: the T1 rule (``t1_rule``, a code of
    :data:`vertexflow.physics.t1.T1_RULES`) is applied to every eligible such edge, each
-   flip made is logged with step s, and the geometry around it is recomputed (the trials
-   of the rules that test a flip are decided beforehand, a chunk of edges at a time);
+   flip made is logged with step s, and the geometry around it is recomputed;
 3. forces ``F_i = -dE/dr_i + beta sum_J Q_J . dA_J/dr_i``;
 4. ``r(s + 1) = r(s) + (dt / gamma) F``; under a shear rate, the box strain and the
    vertices then move affinely by ``rate * dt`` (supplement Sec. I.C).
@@ -23,7 +22,7 @@ from numba import njit
 
 from .forces import distribute_forces, model_cell_coefficients
 from .geometry import geometry_kernel
-from .t1 import ENERGY, LENGTHENING, t1_sweep, trial_decisions
+from .t1 import t1_sweep
 
 
 #: Status codes returned by :func:`advance`.
@@ -49,10 +48,7 @@ def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_
     capacity = log_edge.shape[0]
     n_verts = positions.shape[0]
     eligible = np.zeros(he_src.shape[0], dtype=np.int8)  # the T1 sweep's memo (this call only)
-    # the trials of the tested rules are decided a chunk at a time before each sweep
-    trials = (t1_rule == LENGTHENING or t1_rule == ENERGY) and shape_code == 0
-    decisions = np.empty(edges.shape[0] if trials else 0, dtype=np.int8)
-    touched = np.zeros(cell_he.shape[0] if trials else 0, dtype=np.int8)
+    no_decisions = np.zeros(0, dtype=np.int8)
     area_stress = np.empty((cell_he.shape[0], 3))
     tension = np.empty(cell_he.shape[0])
     forces = np.empty((n_verts, 2))
@@ -65,16 +61,12 @@ def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_
         if bad >= 0:
             return k, BAD_CELL, bad, n_logged
         if n_short > 0:
-            if trials:
-                trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, t1_rule,
-                                t1_threshold, t1_new_length, params, edge_vec, edge_len,
-                                edge_inv, area, perimeter, q_edge, decisions)
             n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
                                      cell_he, edges, eligible, box, t1_rule, t1_threshold,
                                      t1_new_length, params, shape_code, edge_vec, edge_len,
                                      edge_inv, area, perimeter, q_edge, q_active, log_edge,
                                      log_cells, log_xy, log_step, n_logged, first_step + k,
-                                     decisions, touched)
+                                     no_decisions, no_decisions)
             if bad >= 0:
                 return k, BAD_CELL, bad, n_logged
         model_cell_coefficients(area, perimeter, q_active, params, area_stress, tension)

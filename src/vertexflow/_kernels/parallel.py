@@ -10,7 +10,8 @@ output from one thread only and sums nothing across threads:
   cell is a ``min`` reduction, exact in any order;
 * the T1 sweep stays serial, but the in-place trials of its candidates (nearly all of
   its work in the rhombile and fluid regimes, where hundreds of collapsed edges are
-  tested every step and few flip) are evaluated beforehand on threads
+  tested every step and few flip) are evaluated beforehand on threads, when there is more
+  than one, a chunk of candidates at a time in a vectorized loop
   (:func:`trial_decisions_parallel`); the sweep uses them wherever no flip has changed the
   candidate's cells, so it makes the same flips as the serial one, bit for bit;
 * forces are *gathered*: every vertex sums the forces of the edges around it, in the
@@ -184,9 +185,14 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
                      edges, box, params, shape_code, dt_over_gamma, strain_step, n_steps,
                      t1_rule, t1_threshold, t1_new_length, edge_vec, edge_len, edge_inv, area,
                      perimeter, q_edge, q_active, centre, log_edge, log_cells, log_xy, log_step,
-                     n_logged, first_step):
+                     n_logged, first_step, trials_first):
     """:func:`~vertexflow._kernels.integrate.advance` (same arguments, same returns) with
-    the passes of this module; the thread count is numba's (``numba.set_num_threads``)."""
+    the passes of this module; the thread count is numba's (``numba.set_num_threads``).
+    ``trials_first``: decide the T1 trials before each sweep
+    (:func:`trial_decisions_parallel`), which the run does on more than one thread (on
+    one it was 12 % faster at 10^4 cells but 3-9 % slower at 10^5, where its extra pass
+    over the edges costs more than the vectorized trials save); the flips are the same
+    either way."""
     capacity = log_edge.shape[0]
     n_verts = positions.shape[0]
     eligible = np.zeros(he_src.shape[0], dtype=np.int8)
@@ -197,7 +203,7 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
     pull = np.empty((he_src.shape[0], 2))
     decisions = np.empty(edges.shape[0], dtype=np.int8)
     touched = np.zeros(cell_he.shape[0], dtype=np.int8)
-    trials = (t1_rule == LENGTHENING or t1_rule == ENERGY) and shape_code == 0
+    trials = (t1_rule == LENGTHENING or t1_rule == ENERGY) and shape_code == 0 and trials_first
     outgoing_half_edges(he_src, vert_he)
     for k in range(n_steps):
         bad, n_short = geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he,

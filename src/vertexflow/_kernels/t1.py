@@ -4,6 +4,8 @@
 
 from __future__ import annotations
 
+import types
+
 import numpy as np
 from numba import njit, uint64
 
@@ -12,9 +14,19 @@ from .box import wrap
 from .forces import A0, BETA, K_A, K_P, P0
 from .geometry import _edge_shape, _inertia_q, update_edge
 
-#: The decorator of the scalar helpers of the T1 trial: numba inlines them into the loop of
-#: :func:`decide_trials`, which LLVM then vectorizes (calls to them it would not).
+#: Decorator of the small helpers that index arrays for a trial: numba inlines them.
 _scalar = njit(cache=True, inline="always", error_model="numpy")
+
+#: The trial's arithmetic (name -> Python function), registered by :func:`_trial_math`.
+_TRIAL_MATH = {}
+
+
+def _trial_math(function):
+    """Register ``function`` as part of the trial's arithmetic and compile it as a kernel
+    of its own (:func:`~vertexflow._kernels.inner_kernel`), as the sweep's one-by-one
+    trials call it; :data:`_INLINED` holds its twin for :func:`decide_trials`."""
+    _TRIAL_MATH[function.__name__] = function
+    return inner_kernel(function)
 
 #: Columns of the flip log kept by the kernels: half-edge, four cells, midpoint x, y.
 LOG_CELLS = 4
@@ -83,7 +95,7 @@ def can_flip(he_cell, he_next, he_prev, he_twin, h):
     return _n_sides(he_next, h) > 3 and _n_sides(he_next, t) > 3
 
 
-@_scalar
+@_trial_math
 def _flip_frame(e, e_xa, e_bz, e_wb, e_ay, length, inv):
     """The unit vector ``(px, py)`` along which a flip of the edge a -> b places vertex a
     (b goes the other way), and the six points x, z, w, y, a, b as offsets ``(dx, dy)``
@@ -92,12 +104,11 @@ def _flip_frame(e, e_xa, e_bz, e_wb, e_ay, length, inv):
     after h in C1 and its twin in C2).  Returns ``(px, py, x, z, w, y, a, b)``.
 
     ``p`` is the edge turned by +90 degrees, i.e. towards C1, checked against the side of
-    C1 seen from the neighbours, ``(x + z) - (y + w)``; for an edge of zero length it is
-    that side's unit vector.  Everything follows from the stored edge vectors (the
-    minimum images of the geometry pass), so the frame takes no periodic image: a = -e/2,
-    b = e/2, x = a - e(x -> a), z = b + e(b -> z), w = b - e(w -> b), y = a + e(a -> y).
-    Both directions are computed and one is selected, without a branch, so that a loop of
-    trials vectorizes (:func:`decide_trials`)."""
+    C1 seen from the neighbours, ``(x + z) - (y + w)``.  Everything follows from the
+    stored edge vectors (the minimum images of the geometry pass), so the frame takes no
+    square root, division or periodic image (but for an edge of zero length, whose
+    direction is that of the side): a = -e/2, b = e/2, x = a - e(x -> a),
+    z = b + e(b -> z), w = b - e(w -> b), y = a + e(a -> y)."""
     hx = 0.5 * e[0]
     hy = 0.5 * e[1]
     x = (-hx - e_xa[0], -hy - e_xa[1])
@@ -106,14 +117,16 @@ def _flip_frame(e, e_xa, e_bz, e_wb, e_ay, length, inv):
     y = (-hx + e_ay[0], -hy + e_ay[1])
     sx = (x[0] + z[0]) - (y[0] + w[0])
     sy = (x[1] + z[1]) - (y[1] + w[1])
-    px = -e[1] * inv
-    py = e[0] * inv
-    turned = px * sx + py * sy < 0.0  # the edge has turned through zero length
-    px = -px if turned else px
-    py = -py if turned else py
-    norm = np.sqrt(sx * sx + sy * sy)
-    px = px if length > 0.0 else sx / norm
-    py = py if length > 0.0 else sy / norm
+    if length > 0.0:
+        px = -e[1] * inv
+        py = e[0] * inv
+        if px * sx + py * sy < 0.0:  # the edge has turned through zero length
+            px = -px
+            py = -py
+    else:
+        norm = np.sqrt(sx * sx + sy * sy)
+        px = sx / norm
+        py = sy / norm
     return px, py, x, z, w, y, (-hx, -hy), (hx, hy)
 
 
@@ -126,7 +139,7 @@ def _vector(edge_vec, g):
 def _frame_of(edge_vec, edge_len, edge_inv, h, p1, n1, p2, n2):
     """:func:`_flip_frame` of the edge ``h`` from the stored vectors of h and of the
     half-edges ``p1, n1, p2, n2`` before and after it in C1 and its twin in C2 (the loads
-    that :func:`_gather_trial` copies for a trial).  Every load comes first: numba leaves
+    that :func:`_trial_loads` reads for a trial).  Every load comes first: numba leaves
     reference counting in inlined code that indexes an array inside a branch."""
     e = _vector(edge_vec, h)
     e_xa = _vector(edge_vec, p1)
@@ -357,7 +370,7 @@ def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, sha
     return bad
 
 
-@_scalar
+@_trial_math
 def _segment(x0, y0, x1, y1):
     """Shoelace term ``r0 x r1``, length, edge-tensor terms ``(e_x^2, e_x e_y)/l`` and
     inverse length of the new segment r0 -> r1, taken as the geometry pass takes them
@@ -371,7 +384,7 @@ def _segment(x0, y0, x1, y1):
     return x0 * y1 - x1 * y0, length, ex * ex * inv, ex * ey * inv, inv
 
 
-@_scalar
+@_trial_math
 def _stored_segment(r0, r1, ex, ey, length, inv):
     """The path sums (shoelace, length, S_xx, S_xy) of :func:`_segment` for an existing
     edge r0 -> r1 from its stored vector ``(ex, ey)``, length and inverse length: the very
@@ -379,19 +392,19 @@ def _stored_segment(r0, r1, ex, ey, length, inv):
     return r0[0] * r1[1] - r1[0] * r0[1], length, ex * ex * inv, ex * ey * inv
 
 
-@_scalar
+@_trial_math
 def _reversed(seg):
     """The path sums (shoelace, length, S_xx, S_xy) of a segment run backwards."""
     return -seg[0], seg[1], seg[2], seg[3]
 
 
-@_scalar
+@_trial_math
 def _add(total, seg):
     """Path sums (shoelace, length, S_xx, S_xy) extended by one segment."""
     return total[0] + seg[0], total[1] + seg[1], total[2] + seg[2], total[3] + seg[3]
 
 
-@_scalar
+@_trial_math
 def _changed_cell(cell, old, new):
     """Area, perimeter and edge tensor (Q_xx, Q_xy) of a cell given as (A, P, Q_xx, Q_xy)
     once the boundary path whose segment sums are ``old`` (shoelace, length, S_xx, S_xy)
@@ -404,7 +417,7 @@ def _changed_cell(cell, old, new):
     return a, p, sxx * inv_p - 0.5, sxy * inv_p
 
 
-@_scalar
+@_trial_math
 def _cell_load(model, cell):
     """Stress ``K_A (A - A0) I - beta Q`` as (xx, xy, yy) and tension ``K_P (P - P0)`` of a
     cell given as (A, P, Q_xx, Q_xy); ``model`` is the parameter vector as a tuple."""
@@ -413,7 +426,7 @@ def _cell_load(model, cell):
             pressure + model[BETA] * cell[2], model[K_P] * (cell[1] - model[P0]))
 
 
-@_scalar
+@_trial_math
 def _edge_pull(left, right, ex, ey, inv):
     """The force ``(fx, fy)`` of one edge (vector ``e``, inverse length ``inv``, cells
     ``left`` and ``right`` as their :func:`_cell_load`) on its source vertex: the rule of
@@ -426,7 +439,7 @@ def _edge_pull(left, right, ex, ey, inv):
             -0.5 * (sxy * ey - syy * ex) + tt * ey * inv)
 
 
-@_scalar
+@_trial_math
 def _pull_along(left, right, ex, ey, inv, px, py):
     """The force of :func:`_edge_pull` (on the source vertex of the edge ``e``) projected
     on the unit vector ``(px, py)``."""
@@ -434,7 +447,7 @@ def _pull_along(left, right, ex, ey, inv, px, py):
     return fx * px + fy * py
 
 
-@_scalar
+@_trial_math
 def _cell_energy(model, a, p):
     return 0.5 * model[K_A] * (a - model[A0]) ** 2 + 0.5 * model[K_P] * (p - model[P0]) ** 2
 
@@ -472,9 +485,34 @@ def _local_energy(area, perimeter, model, cells):
     return e
 
 
-#: Rows of a column of trial inputs (:func:`_gather_trial`): for the half-edges h, p1, n1,
-#: p2, n2 (the edge and its neighbours in C1 and C2) the stored vector, length and inverse
-#: length, then for the cells C1..C4 the area, perimeter and edge tensor (Q_xx, Q_xy).
+@_scalar
+def _edge_loads(edge_vec, edge_len, edge_inv, g):
+    return edge_vec[g, 0], edge_vec[g, 1], edge_len[g], edge_inv[g]
+
+
+@_scalar
+def _cell_loads(area, perimeter, q_edge, c):
+    return area[c], perimeter[c], q_edge[c, 0], q_edge[c, 1]
+
+
+@_scalar
+def _trial_loads(he_next, he_prev, he_twin, h, edge_vec, edge_len, edge_inv, area, perimeter,
+                 q_edge, c1, c2, c3, c4):
+    """Everything the trial of a flip of ``h`` reads from the mesh, straight-line loads:
+    for the half-edges h, p1, n1, p2, n2 (the edge and its neighbours before and after
+    it in C1 and in C2) the stored ``(e_x, e_y, length, 1/length)``, then for the cells
+    C1..C4 ``(A, P, Q_xx, Q_xy)`` of the edge tensor: nine 4-tuples."""
+    t = he_twin[h]
+    return (_edge_loads(edge_vec, edge_len, edge_inv, h),
+            _edge_loads(edge_vec, edge_len, edge_inv, he_prev[h]),
+            _edge_loads(edge_vec, edge_len, edge_inv, he_next[h]),
+            _edge_loads(edge_vec, edge_len, edge_inv, he_prev[t]),
+            _edge_loads(edge_vec, edge_len, edge_inv, he_next[t]),
+            _cell_loads(area, perimeter, q_edge, c1), _cell_loads(area, perimeter, q_edge, c2),
+            _cell_loads(area, perimeter, q_edge, c3), _cell_loads(area, perimeter, q_edge, c4))
+
+
+#: Rows of a column of :func:`_trial_loads` in the buffer of :func:`decide_trials`.
 TRIAL_ROWS = 36
 
 #: Columns of the buffer of trial inputs that :func:`trial_decisions` fills and decides at
@@ -483,53 +521,46 @@ TRIAL_CHUNK = 64
 
 
 @_scalar
-def _put_edge(inp, row, k, edge_vec, edge_len, edge_inv, g):
-    inp[row, k] = edge_vec[g, 0]
-    inp[row + 1, k] = edge_vec[g, 1]
-    inp[row + 2, k] = edge_len[g]
-    inp[row + 3, k] = edge_inv[g]
+def _put(inp, row, k, quad):
+    inp[row, k] = quad[0]
+    inp[row + 1, k] = quad[1]
+    inp[row + 2, k] = quad[2]
+    inp[row + 3, k] = quad[3]
 
 
 @_scalar
-def _put_cell(inp, row, k, area, perimeter, q_edge, c):
-    inp[row, k] = area[c]
-    inp[row + 1, k] = perimeter[c]
-    inp[row + 2, k] = q_edge[c, 0]
-    inp[row + 3, k] = q_edge[c, 1]
+def _store_column(inp, k, loads):
+    """Write the nine 4-tuples of :func:`_trial_loads` to column ``k`` of ``inp``, rows
+    ``4 j .. 4 j + 3`` for the j-th (read back by :func:`_column`)."""
+    _put(inp, 0, k, loads[0])
+    _put(inp, 4, k, loads[1])
+    _put(inp, 8, k, loads[2])
+    _put(inp, 12, k, loads[3])
+    _put(inp, 16, k, loads[4])
+    _put(inp, 20, k, loads[5])
+    _put(inp, 24, k, loads[6])
+    _put(inp, 28, k, loads[7])
+    _put(inp, 32, k, loads[8])
 
 
 @_scalar
-def _gather_trial(he_next, he_prev, he_twin, h, edge_vec, edge_len, edge_inv, area, perimeter,
-                  q_edge, c1, c2, c3, c4, inp, k):
-    """Copy everything the trial of a flip of ``h`` reads from the mesh into column ``k``
-    of ``inp`` (:data:`TRIAL_ROWS`, n): straight-line loads, nothing computed."""
-    t = he_twin[h]
-    _put_edge(inp, 0, k, edge_vec, edge_len, edge_inv, h)
-    _put_edge(inp, 4, k, edge_vec, edge_len, edge_inv, he_prev[h])
-    _put_edge(inp, 8, k, edge_vec, edge_len, edge_inv, he_next[h])
-    _put_edge(inp, 12, k, edge_vec, edge_len, edge_inv, he_prev[t])
-    _put_edge(inp, 16, k, edge_vec, edge_len, edge_inv, he_next[t])
-    _put_cell(inp, 20, k, area, perimeter, q_edge, c1)
-    _put_cell(inp, 24, k, area, perimeter, q_edge, c2)
-    _put_cell(inp, 28, k, area, perimeter, q_edge, c3)
-    _put_cell(inp, 32, k, area, perimeter, q_edge, c4)
-
-
-@_scalar
-def _column_edge(inp, row, k):
-    return (inp[row, k], inp[row + 1, k]), inp[row + 2, k], inp[row + 3, k]
-
-
-@_scalar
-def _column_cell(inp, row, k):
+def _quad(inp, row, k):
     return inp[row, k], inp[row + 1, k], inp[row + 2, k], inp[row + 3, k]
 
 
 @_scalar
-def _keeps_flip(rule, length, inv_length, model, inp, k):
-    """Whether ``rule`` (lengthening or energy) keeps the flip whose inputs are column
-    ``k`` of ``inp`` (:func:`_gather_trial`) to the new edge length ``length``
-    (``inv_length`` its inverse), for the edge shape tensor.
+def _column(inp, k):
+    """The :func:`_trial_loads` that :func:`_store_column` wrote to column ``k``."""
+    return (_quad(inp, 0, k), _quad(inp, 4, k), _quad(inp, 8, k), _quad(inp, 12, k),
+            _quad(inp, 16, k), _quad(inp, 20, k), _quad(inp, 24, k), _quad(inp, 28, k),
+            _quad(inp, 32, k))
+
+
+@_trial_math
+def _keeps_flip(rule, length, inv_length, model, loads):
+    """Whether ``rule`` (lengthening or energy) keeps the flip whose mesh inputs are
+    ``loads`` (:func:`_trial_loads`) to the new edge length ``length`` (``inv_length``
+    its inverse), for the edge shape tensor.
 
     The flip changes four boundary paths (vertex a moves to ``a' = m + (length/2) p``,
     b to ``b' = m - (length/2) p``; see the figure of the module docstring):
@@ -539,17 +570,15 @@ def _keeps_flip(rule, length, inv_length, model, inp, k):
     edges, :func:`_stored_segment`) and the new ones (four square roots; the new edge has
     the known length); the forces on a' and b' from the three edges at each.  Gives the
     same answer as making the flip and measuring, up to round-off (:func:`t1_sweep` does
-    that for the inertia shape tensors).  Straight-line code with selects for branches,
-    both rules evaluated, so that a loop over columns vectorizes."""
-    e, len_h, inv_h = _column_edge(inp, 0, k)
-    e_xa, len_xa, inv_xa = _column_edge(inp, 4, k)
-    e_bz, len_bz, inv_bz = _column_edge(inp, 8, k)
-    e_wb, len_wb, inv_wb = _column_edge(inp, 12, k)
-    e_ay, len_ay, inv_ay = _column_edge(inp, 16, k)
-    cell1 = _column_cell(inp, 20, k)
-    cell2 = _column_cell(inp, 24, k)
-    cell3 = _column_cell(inp, 28, k)
-    cell4 = _column_cell(inp, 32, k)
+    that for the inertia shape tensors).  The validity of the new cells is a select, not
+    an early return, so that the loop of :func:`decide_trials` vectorizes (LLVM turns the
+    two branches of the frame into selects and takes that on the rule out of the loop)."""
+    (ex, ey, len_h, inv_h), q_xa, q_bz, q_wb, q_ay, cell1, cell2, cell3, cell4 = loads
+    e = (ex, ey)
+    e_xa, len_xa, inv_xa = (q_xa[0], q_xa[1]), q_xa[2], q_xa[3]
+    e_bz, len_bz, inv_bz = (q_bz[0], q_bz[1]), q_bz[2], q_bz[3]
+    e_wb, len_wb, inv_wb = (q_wb[0], q_wb[1]), q_wb[2], q_wb[3]
+    e_ay, len_ay, inv_ay = (q_ay[0], q_ay[1]), q_ay[2], q_ay[3]
     px, py, x, z, w, y, ra, rb = _flip_frame(e, e_xa, e_bz, e_wb, e_ay, len_h, inv_h)
     xa = _stored_segment(x, ra, e_xa[0], e_xa[1], len_xa, inv_xa)
     ab = _stored_segment(ra, rb, e[0], e[1], len_h, inv_h)
@@ -571,13 +600,17 @@ def _keeps_flip(rule, length, inv_length, model, inp, k):
                        _add(_add(_reversed(b2y), b2a2), _reversed(xa2)))
     n4 = _changed_cell(cell4, _add(_reversed(bz), _reversed(wb)),
                        _add(_add(_reversed(a2z), _reversed(b2a2)), _reversed(wb2)))
-    # every new area positive and finite (a NaN fails both comparisons)
+    # every new area positive and finite (a NaN fails both comparisons); a select, not a
+    # branch that returns, so that a loop of trials vectorizes
     valid = ((n1[0] > 0.0) & (n1[0] < np.inf) & (n2[0] > 0.0) & (n2[0] < np.inf)
              & (n3[0] > 0.0) & (n3[0] < np.inf) & (n4[0] > 0.0) & (n4[0] < np.inf))
-    e_old = (_cell_energy(model, cell1[0], cell1[1]) + _cell_energy(model, cell2[0], cell2[1])
-             + _cell_energy(model, cell3[0], cell3[1]) + _cell_energy(model, cell4[0], cell4[1]))
-    e_new = (_cell_energy(model, n1[0], n1[1]) + _cell_energy(model, n2[0], n2[1])
-             + _cell_energy(model, n3[0], n3[1]) + _cell_energy(model, n4[0], n4[1]))
+    if rule == ENERGY:  # the same for every trial of a loop: LLVM takes it out of the loop
+        e_old = 0.0
+        e_new = 0.0
+        for old, cell in ((cell1, n1), (cell2, n2), (cell3, n3), (cell4, n4)):
+            e_old += _cell_energy(model, old[0], old[1])
+            e_new += _cell_energy(model, cell[0], cell[1])
+        return valid & (e_new < e_old)
     # The new edge lengthens if (F_b' - F_a') . (b' - a') > 0, i.e. (F_b' - F_a') . p < 0
     # (b' - a' = -length p).  Of the three edges at a' (to x, z, b') and at b' (to y, w,
     # a'), the new edge pulls both ends alike but for its tension, which adds
@@ -591,10 +624,29 @@ def _keeps_flip(rule, length, inv_length, model, inp, k):
              - _pull_along(s3, s1, x[0] - a2[0], x[1] - a2[1], xa2[4], px, py)
              - _pull_along(s1, s4, z[0] - a2[0], z[1] - a2[1], a2z[4], px, py)
              + 2.0 * (s3[3] + s4[3]))
-    # e_new - e_old < 0 exactly when e_new < e_old (IEEE subtraction of finite numbers is
-    # zero only for equal ones; an infinity or NaN fails both)
-    score = e_new - e_old if rule == ENERGY else along
-    return valid & (score < 0.0)
+    return valid & (along < 0.0)
+
+
+def _inline_twins(functions):
+    """Twins of ``functions`` (name -> Python function) that numba inlines and that call
+    one another's twins (they share one namespace of globals): the whole trial as one
+    loop body, which LLVM vectorizes; calls to compiled helpers it would leave in place.
+    Only :func:`decide_trials` uses them, and only the threaded time step of large
+    tissues (compiled on first use) and :func:`trial_decisions` compile it: its
+    vectorized loop takes seconds to compile, which the time step of small tissues, and
+    so every cold start, does not pay.  Not cached on their own (they exist only inlined),
+    so their cache entries cannot mix with those of the originals."""
+    namespace = dict(globals())
+    for name, function in functions.items():
+        twin = types.FunctionType(function.__code__, namespace, name, function.__defaults__,
+                                  function.__closure__)
+        namespace[name] = njit(inline="always", error_model="numpy")(twin)
+    return namespace
+
+
+#: The inlined twins of the trial's arithmetic (:func:`_inline_twins`).
+_INLINED = _inline_twins(_TRIAL_MATH)
+_keeps_flip_inlined = _INLINED["_keeps_flip"]
 
 
 @inner_kernel
@@ -604,7 +656,7 @@ def decide_trials(rule, length, inv_length, params, inp, n, keep):
     trials a step, about four times faster than one after the other)."""
     model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
     for k in range(n):
-        keep[k] = _keeps_flip(rule, length, inv_length, model, inp, k)
+        keep[k] = _keeps_flip_inlined(rule, length, inv_length, model, _column(inp, k))
 
 
 @inner_kernel
@@ -626,24 +678,25 @@ def _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, thr
     keep = np.empty(TRIAL_CHUNK, dtype=np.bool_)
     column_of = np.empty(TRIAL_CHUNK, dtype=np.int64)
     inv_length = 1.0 / new_length
-    n = 0
+    n = np.int64(0)  # not a literal 0, for which numba would compile _settle once more
     for k in range(first, last):
         decisions[k] = NOT_CANDIDATE
         h = edges[k]
         if edge_len[h] >= threshold:
             continue
         if eligible[h] == UNKNOWN:
-            eligible[h] = ELIGIBLE if can_flip(he_cell, he_next, he_prev, he_twin, h) else INELIGIBLE
+            ok = can_flip(he_cell, he_next, he_prev, he_twin, h)
+            eligible[h] = ELIGIBLE if ok else INELIGIBLE
         if eligible[h] == INELIGIBLE:
             continue
         c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
-        _gather_trial(he_next, he_prev, he_twin, h, edge_vec, edge_len, edge_inv, area,
-                      perimeter, q_edge, c1, c2, c3, c4, inp, n)
+        _store_column(inp, n, _trial_loads(he_next, he_prev, he_twin, h, edge_vec, edge_len,
+                                           edge_inv, area, perimeter, q_edge, c1, c2, c3, c4))
         column_of[n] = k
         n += 1
         if n == TRIAL_CHUNK:
             _settle(rule, new_length, inv_length, params, inp, n, keep, column_of, decisions)
-            n = 0
+            n = np.int64(0)
     _settle(rule, new_length, inv_length, params, inp, n, keep, column_of, decisions)
 
 
@@ -658,7 +711,7 @@ def trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, t
     :func:`t1_sweep` then uses them wherever no flip has changed the candidate's cells."""
     _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, threshold,
                   new_length, params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
-                  decisions, 0, edges.shape[0])
+                  decisions, np.int64(0), edges.shape[0])
 
 
 @njit(cache=True, error_model="numpy")
@@ -679,14 +732,16 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     start of the sweep; the geometry around every flip (and every tried and undone flip)
     is brought up to date at once, so that the arrays describe the mesh at the end of the
     sweep and later candidates see the moved vertices.  ``params`` and ``shape_code`` are
-    the model's (forces and energy of the rules that test a flip).  The log arrays are filled from index ``n_logged``
-    while there is room.  Returns ``(n_logged, bad)``: the new number of logged flips and
+    the model's (forces and energy of the rules that test a flip).  The log arrays are
+    filled from index ``n_logged`` while there is room.  Returns ``(n_logged, bad)``: the new number of logged flips and
     a cell left inverted by a flip of an unconditional rule (or -1).
 
     ``decisions`` (int8, one per entry of ``edges``, or empty for none) holds the
     in-place trial of every candidate evaluated before the sweep on its starting state
     (``KEEP``, ``REJECT``, ``UNDECIDED`` or ``NOT_CANDIDATE``; :func:`trial_decisions`,
-    which decides them a chunk at a time, four times faster than one by one).
+    which decides them a chunk at a time in a vectorized loop, three to four times faster
+    than the sweep's one-by-one trials; the threaded time step of large tissues does so
+    before every sweep).
     It is used for a candidate none of whose four cells a flip of this sweep has changed
     (``touched``, int8 per cell, all zero on entry and on return): every input of the
     trial (the five edge vectors at h, the four cells, the links of h) belongs to those
@@ -702,8 +757,6 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     saved_cell = np.empty(4, dtype=np.int64)
     saved_pos = np.empty((2, 2))
     saved_geo = np.empty((N_LOCAL + 4, 6))
-    trial_inp = np.empty((TRIAL_ROWS, 1))
-    trial_keep = np.empty(1, dtype=np.bool_)
     model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
     thr2 = threshold * threshold
     inv_length = 1.0 / new_length
@@ -745,10 +798,10 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
                     touched[c1] or touched[c2] or touched[c3] or touched[c4]):
                 keep = decisions[k] == KEEP
             else:
-                _gather_trial(he_next, he_prev, he_twin, h, edge_vec, edge_len, edge_inv, area,
-                              perimeter, q_edge, c1, c2, c3, c4, trial_inp, 0)
-                decide_trials(rule, length, inv_length, params, trial_inp, 1, trial_keep)
-                keep = trial_keep[0]
+                keep = _keeps_flip(rule, length, inv_length, model,
+                                   _trial_loads(he_next, he_prev, he_twin, h, edge_vec, edge_len,
+                                                edge_inv, area, perimeter, q_edge, c1, c2, c3,
+                                                c4))
             if not keep:
                 continue
             tested = False  # decided: make the flip

@@ -228,6 +228,8 @@ class Simulation:
         pending = []  # flips since the last record, written with the next one
         threads_before = numba.get_num_threads()
         numba.set_num_threads(self.threads or numba.config.NUMBA_NUM_THREADS)
+        parallel_args = ((numba.get_num_threads() > 1,)
+                         if self._advance is parallel.advance_parallel else ())
         bar = progress_bar(int(n_steps), bool(progress), unit="step",
                            desc=progress if isinstance(progress, str) else "simulating")
         try:
@@ -245,7 +247,7 @@ class Simulation:
                     self.dt / self.gamma, strain_step, stop - self.step, self._t1_code,
                     self.t1_threshold, self.t1_new_length, g.edge_vec, g.edge_len, g.edge_inv,
                     g.area, g.perimeter, g.q_edge, g.q_active, g.centre, self._log_edge,
-                    self._log_cells, self._log_xy, self._log_step, 0, self.step)
+                    self._log_cells, self._log_xy, self._log_step, 0, self.step, *parallel_args)
                 failed_at = self.step + done
                 self.step += done
                 if strain_step:
