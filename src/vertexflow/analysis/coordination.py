@@ -13,7 +13,7 @@ import numpy as np
 
 from .._kernels.analysis import cluster_coordination_kernel, vertex_cluster_kernel
 from ..defaults import Z_THRESHOLD
-from ..mesh import Geometry, cell_polygons
+from ..mesh import Geometry, Polygons, cell_polygons
 from ..validation import require_number
 from ._common import geometry_of
 
@@ -27,8 +27,8 @@ class Clusters(NamedTuple):
     coordination: np.ndarray
 
 
-def vertex_clusters(tissue, threshold: float = Z_THRESHOLD,
-                    geom: Geometry | None = None) -> Clusters:
+def vertex_clusters(tissue, threshold: float = Z_THRESHOLD, geom: Geometry | None = None,
+                    polygons: Polygons | None = None) -> Clusters:
     """Clusters of close vertices and their coordination numbers.
 
     Vertices closer than ``threshold`` (units of sqrt(A0)) to one another are grouped into
@@ -42,7 +42,8 @@ def vertex_clusters(tissue, threshold: float = Z_THRESHOLD,
     rosette), and the vertex degree for a cluster of one vertex.  On a free boundary a
     boundary vertex of degree 2 has coordination 2.
 
-    ``geom`` (optional) is the tissue's current :class:`Geometry`, to skip recomputing it.
+    ``geom`` (optional) is the tissue's current :class:`Geometry`, and ``polygons`` its
+    :func:`~vertexflow.mesh.cell_polygons`, to skip recomputing them.
 
     Returns
     -------
@@ -56,7 +57,7 @@ def vertex_clusters(tissue, threshold: float = Z_THRESHOLD,
     threshold = require_number("threshold", threshold, minimum=0, strict=True)
     geom = geometry_of(tissue, geom)
     labels = np.empty(tissue.n_verts, dtype=np.int64)
-    polys = cell_polygons(tissue, geom)
+    polys = cell_polygons(tissue, geom) if polygons is None else polygons
     n_clusters = vertex_cluster_kernel(polys.points, polys.offsets, polys.order, tissue.he_src,
                                        threshold, labels)
     coord = np.empty(n_clusters, dtype=np.int64)
@@ -72,7 +73,8 @@ def vertex_coordination(tissue, threshold: float = Z_THRESHOLD) -> np.ndarray:
     return coord[labels]
 
 
-def coordination(tissue, threshold: float = Z_THRESHOLD, geom: Geometry | None = None) -> float:
+def coordination(tissue, threshold: float = Z_THRESHOLD, geom: Geometry | None = None,
+                 polygons: Polygons | None = None) -> float:
     """Mean vertex coordination number Z (dimensionless).
 
     .. math::
@@ -83,7 +85,7 @@ def coordination(tissue, threshold: float = Z_THRESHOLD, geom: Geometry | None =
     sqrt(A0)), N(C_i) the number of edges leaving the cluster (supplement Sec.
     "Coordination number Z", whose formula lacks the 1/N_C; docs/model.md "Observables").
     A perfect honeycomb has Z = 3, a perfect rhombile tiling Z = 4.  See
-    :func:`vertex_clusters` for the clustering.
+    :func:`vertex_clusters` for the clustering (and ``geom``, ``polygons``).
     """
-    _, coord = vertex_clusters(tissue, threshold, geom)
+    _, coord = vertex_clusters(tissue, threshold, geom, polygons)
     return float(np.mean(coord))

@@ -15,12 +15,13 @@ from __future__ import annotations
 import numpy as np
 
 from .._kernels.analysis import hexatic_kernel
-from ..mesh import Geometry, cell_polygons
+from ..mesh import Geometry, Polygons, cell_polygons
 from ..validation import require_number
 from ._common import geometry_of
 
 
-def cell_hexatic(tissue, geom: Geometry | None = None, min_bond_length: float = 0.0) -> np.ndarray:
+def cell_hexatic(tissue, geom: Geometry | None = None, min_bond_length: float = 0.0,
+                 polygons: Polygons | None = None) -> np.ndarray:
     """Local hexatic order of every cell, complex array (n_cells,).
 
     .. math::
@@ -51,21 +52,23 @@ def cell_hexatic(tissue, geom: Geometry | None = None, min_bond_length: float = 
       The default, 0, keeps every shared edge (docs/rhombile.md compares both on the
       rhombile regime).
 
-    ``geom`` (optional) is the tissue's current :class:`Geometry`, to skip recomputing it.
+    ``geom`` (optional) is the tissue's current :class:`Geometry`, and ``polygons`` its
+    :func:`~vertexflow.mesh.cell_polygons`, to skip recomputing them.
     Dimensionless; ``|Psi_j| <= 1``.  Example: ``vf.analysis.cell_hexatic(vf.hexagonal(100,
     noise=0))`` is 1 for every cell.
     """
     geom = geometry_of(tissue, geom)
     psi = np.empty(tissue.n_cells, dtype=np.complex128)
     n_bonds = np.empty(tissue.n_cells, dtype=np.int64)
-    polys = cell_polygons(tissue, geom)
+    polys = cell_polygons(tissue, geom) if polygons is None else polygons
     min_bond_length = require_number("min_bond_length", min_bond_length, minimum=0)
     hexatic_kernel(polys.points, polys.offsets, polys.order, geom.centre, tissue.he_cell,
                    tissue.he_twin, min_bond_length, psi, n_bonds)
     return psi
 
 
-def psi6(tissue, geom: Geometry | None = None, min_bond_length: float = 0.0) -> float:
+def psi6(tissue, geom: Geometry | None = None, min_bond_length: float = 0.0,
+         polygons: Polygons | None = None) -> float:
     """Tissue hexatic order parameter (dimensionless, in [0, 1]).
 
     .. math::
@@ -75,6 +78,6 @@ def psi6(tissue, geom: Geometry | None = None, min_bond_length: float = 0.0) -> 
     with :math:`\\Psi_j` from :func:`cell_hexatic` (main text, text after Fig. 1;
     supplement Sec. "Bond-orientational correlation function"; docs/model.md "Observables").
     A perfect honeycomb, in any orientation, gives 1, and so does a perfect rhombile
-    crystal.  ``min_bond_length``: see :func:`cell_hexatic`.
+    crystal.  ``min_bond_length``, ``geom`` and ``polygons``: see :func:`cell_hexatic`.
     """
-    return float(abs(np.mean(cell_hexatic(tissue, geom, min_bond_length))))
+    return float(abs(np.mean(cell_hexatic(tissue, geom, min_bond_length, polygons))))

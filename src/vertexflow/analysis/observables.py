@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Callable
 
 import numpy as np
@@ -22,7 +23,7 @@ import numpy as np
 from .._kernels.forces import distribute_forces, energy_kernel, model_cell_coefficients
 from .._kernels.stress import cell_stress_kernel
 from ..errors import ParameterError
-from ..mesh import Geometry, elongation
+from ..mesh import Geometry, Polygons, cell_polygons, elongation
 from .coordination import coordination
 from .hexatic import psi6
 
@@ -34,7 +35,8 @@ class State:
 
     ``geometry`` is up to date with ``tissue``; ``t1`` is the run's
     :class:`~vertexflow.analysis.T1RateCounter`; ``gamma`` the vertex friction and
-    ``z_threshold`` the cluster distance of Z.
+    ``z_threshold`` the cluster distance of Z.  :attr:`polygons` is computed once, for
+    every observable that needs it.
     """
 
     tissue: Any
@@ -45,6 +47,11 @@ class State:
     gamma: float
     z_threshold: float
     t1: Any
+
+    @cached_property
+    def polygons(self) -> Polygons:
+        """The tissue's unwrapped cell polygons (:func:`~vertexflow.mesh.cell_polygons`)."""
+        return cell_polygons(self.tissue, self.geometry)
 
 
 @dataclass(frozen=True)
@@ -88,6 +95,12 @@ def _forces(s: State) -> np.ndarray:
     return forces
 
 
+def _rms(vectors: np.ndarray) -> float:
+    """``sqrt(mean_i |v_i|^2)`` of the rows of ``vectors`` (n, 2), as one dot product."""
+    flat = vectors.ravel()
+    return float(np.sqrt(flat @ flat / vectors.shape[0]))
+
+
 def _stress(s: State) -> np.ndarray:
     g = s.geometry
     out = np.empty((s.tissue.n_cells, 3))
@@ -127,10 +140,10 @@ for _entry in (
                "activity beta (it changes during an activity ramp)"),
     Observable("q", lambda s: elongation(s.geometry.q_active).mean(), "f8", "1",
                "mean cell elongation sqrt(2 tr Q^2) of the model's shape tensor", label="q"),
-    Observable("psi6", lambda s: psi6(s.tissue, s.geometry), "f8", "1", "hexatic order",
-               label=r"$\psi_6$"),
-    Observable("Z", lambda s: coordination(s.tissue, s.z_threshold, s.geometry), "f8", "1",
-               "mean coordination of vertex clusters", label="Z"),
+    Observable("psi6", lambda s: psi6(s.tissue, s.geometry, polygons=s.polygons), "f8", "1",
+               "hexatic order", label=r"$\psi_6$"),
+    Observable("Z", lambda s: coordination(s.tissue, s.z_threshold, s.geometry, s.polygons),
+               "f8", "1", "mean coordination of vertex clusters", label="Z"),
     Observable("k_T1", lambda s: s.t1.rate(s.time), "f8", "per cell per unit time",
                "rate of non-repeated T1s over the window tau", label=r"$k_{T1}$"),
     Observable("n_T1", lambda s: s.t1.n_total, "i8", "1", "all T1 flips so far, repeats included"),
@@ -142,7 +155,7 @@ for _entry in (
     Observable("mean_area", lambda s: s.geometry.area.mean(), "f8", "A0", "mean cell area"),
     Observable("mean_perimeter", lambda s: s.geometry.perimeter.mean(), "f8", "sqrt(A0)",
                "mean cell perimeter"),
-    Observable("rms_speed", lambda s: np.sqrt(np.mean(np.sum(_forces(s) ** 2, axis=1))) / s.gamma,
+    Observable("rms_speed", lambda s: _rms(_forces(s)) / s.gamma,
                "f8", "sqrt(A0) K_A A0/gamma", "rms vertex speed, sqrt(mean of F_i^2)/gamma"),
 ):
     register(_entry)

@@ -218,6 +218,7 @@ class Simulation:
         strain_step = require_number("strain_rate", strain_rate) * self.dt
         if strain_step and not t.box.periodic:
             raise ParameterError("a free boundary (no box) cannot be sheared; use a periodic box")
+        t.check_arrays()  # once, before any kernel: the run loop writes the arrays itself
         box = t.box.vector  # the kernel updates its strain under a shear rate
         target = self.step + int(n_steps)
         last = None
@@ -237,6 +238,7 @@ class Simulation:
                 for updater in updaters:
                     if updater.trigger(self.step):
                         updater.update(self)
+                        t.check_arrays()  # an updater may have changed the tissue
                 natural = min(target, (self.step // self.record_every + 1) * self.record_every,
                               *(u.trigger.next_step(self.step + 1) for u in updaters))
                 stop = min(natural, self.step + max(1, CHUNK_VERTEX_STEPS // t.n_verts))
@@ -290,7 +292,7 @@ class Simulation:
         return flips
 
     def _record(self, writers, flips: T1Records) -> Observables:
-        obs = self.measure()
+        obs = self._measure(check=False)  # run() checked the arrays
         for writer in writers:
             writer.record(obs, flips, self.tissue)
         return obs
@@ -329,8 +331,11 @@ class Simulation:
     def measure(self) -> Observables:
         """Every observable of :data:`vertexflow.analysis.OBSERVABLES` at the current state
         (docs/model.md, "Observables")."""
+        return self._measure(check=True)
+
+    def _measure(self, check: bool) -> Observables:
         g = self._geom
-        bad = fill_geometry(self.tissue, g, self.model.shape_code)
+        bad = fill_geometry(self.tissue, g, self.model.shape_code, check)
         if bad >= 0:
             raise self._blow_up(self.step, bad)
         return measure(State(self.tissue, self.model, g, self.step, self.time, self.gamma,

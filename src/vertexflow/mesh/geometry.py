@@ -67,11 +67,13 @@ def check_geometry(tissue, geom: Geometry) -> None:
                         f"and {tissue.n_half_edges}; compute it for this tissue")
 
 
-def fill_geometry(tissue, geom: Geometry, shape_code: int) -> int:
+def fill_geometry(tissue, geom: Geometry, shape_code: int, check: bool = True) -> int:
     """Run :func:`geometry_kernel` on ``tissue`` into ``geom``; return the bad cell or -1.
     The tissue's arrays and ``geom``'s shapes are checked first (so that no kernel reads
-    out of bounds)."""
-    check_geometry(tissue, geom)
+    out of bounds), unless ``check`` is False: for a caller that checked them after
+    anything but its own kernels last touched them (the run loop, at every record)."""
+    if check:
+        check_geometry(tissue, geom)
     return geometry_kernel(
         tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_next, tissue.he_twin,
         tissue.cell_he, tissue.edges, tissue.box.vector, shape_code, True, geom.edge_vec,
