@@ -178,3 +178,38 @@ def test_short_kernel_chunks_for_ctrl_c_change_no_bit(monkeypatch):
         return sim.tissue.positions.copy()
 
     assert np.array_equal(final(10**12), final(1000))
+
+
+def test_run_checks_the_arrays_at_its_start_and_after_every_updater():
+    """The records no longer check the tissue's arrays (the kernels alone write them
+    between records); the run does, before any kernel and after each updater."""
+    from vertexflow.dynamics.triggers import Periodic, Updater
+
+    class Breaker(Updater):
+        trigger = Periodic(50)
+
+        def update(self, sim):
+            if sim.step == 50:
+                sim.tissue.he_next[0] = sim.tissue.n_half_edges + 7
+
+    sim = Simulation(vf.voronoi(40, seed=1), vf.VertexModel(beta=0.2), record_every=100)
+    with pytest.raises(vf.MeshError, match="he_next"):
+        sim.run(200, updaters=[Breaker()])
+    assert sim.step == 50  # stopped right after the updater, before the next kernel call
+    sim = Simulation(vf.voronoi(40, seed=1), vf.VertexModel(beta=0.2), record_every=100)
+    sim.run(20)  # between records
+    sim.tissue.he_twin[3] = -2
+    with pytest.raises(vf.MeshError, match="he_twin"):
+        sim.run(10)
+
+
+def test_observables_share_one_polygon_computation():
+    from vertexflow.analysis import coordination, psi6
+
+    sim = Simulation(vf.voronoi(60, seed=3), vf.VertexModel(beta=0.3))
+    sim.run(200)
+    obs = sim.measure()
+    t, g = sim.tissue, sim._geom
+    assert obs["psi6"] == psi6(t, g) and obs["Z"] == coordination(t, sim.z_threshold, g)
+    speeds = np.linalg.norm(sim.model.forces(t), axis=1) / sim.gamma
+    assert obs["rms_speed"] == pytest.approx(np.sqrt(np.mean(speeds ** 2)), rel=1e-13)
