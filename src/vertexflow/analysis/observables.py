@@ -96,9 +96,12 @@ def _forces(s: State) -> np.ndarray:
 
 
 def _rms(vectors: np.ndarray) -> float:
-    """``sqrt(mean_i |v_i|^2)`` of the rows of ``vectors`` (n, 2), as one dot product."""
+    """``sqrt(mean_i |v_i|^2)`` of the rows of ``vectors`` (n, 2), as one sum over the flat
+    array (a sum along rows of a (n, 2) array is slow).  Not ``flat @ flat``: that calls
+    BLAS, whose threads then spin on the cores a threaded run's kernels need (a 10^4-cell
+    step on two threads took 2.5 times as long)."""
     flat = vectors.ravel()
-    return float(np.sqrt(flat @ flat / vectors.shape[0]))
+    return float(np.sqrt(np.sum(flat * flat) / vectors.shape[0]))
 
 
 def _stress(s: State) -> np.ndarray:
