@@ -14,7 +14,7 @@ decrement per array argument, which cost more than the arithmetic of a T1 trial 
 a helper that a hot loop calls or inlines indexes its arrays in straight-line code, never
 inside a branch or a loop over alternatives (load first, then branch on the scalars), and
 per-item work that takes many arrays is written as one call per item, not one call per
-alternative.  ``_trial_inputs`` in :mod:`.t1` and ``_refresh_flip`` show both.
+alternative.  ``_trial_loads`` in :mod:`.t1` and ``_refresh_flip`` show both.
 
 Numba keys a cached kernel on its own source file only, so an edit to a kernel that
 another file inlines or calls would leave stale compiled code behind.  At import, this

@@ -684,6 +684,8 @@ def _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, thr
         h = edges[k]
         if edge_len[h] >= threshold:
             continue
+        # the memo as t1_sweep keeps it, written out: in an inlined helper, the call in a
+        # branch keeps numba's reference counting (the sweep ran a quarter slower)
         if eligible[h] == UNKNOWN:
             ok = can_flip(he_cell, he_next, he_prev, he_twin, h)
             eligible[h] = ELIGIBLE if ok else INELIGIBLE
@@ -708,7 +710,9 @@ def trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, t
     eligible edge shorter than ``threshold`` on the current state (``KEEP`` or
     ``REJECT``; ``NOT_CANDIDATE`` for the others) for ``rule`` (lengthening or energy)
     and the edge shape tensor; fills the eligibility memo as :func:`t1_sweep` does.
-    :func:`t1_sweep` then uses them wherever no flip has changed the candidate's cells."""
+    :func:`t1_sweep` then uses them wherever no flip has changed the candidate's cells.
+    The one-thread form of :func:`~vertexflow._kernels.parallel.trial_decisions_parallel`
+    (which the threaded time step calls); no time step calls this one."""
     _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, threshold,
                   new_length, params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
                   decisions, np.int64(0), edges.shape[0])
