@@ -372,16 +372,18 @@ def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, sha
 
 @_trial_math
 def _segment(x0, y0, x1, y1):
-    """Shoelace term ``r0 x r1``, length, edge-tensor terms ``(e_x^2, e_x e_y)/l`` and
-    inverse length of the new segment r0 -> r1, taken as the geometry pass takes them
-    (one square root, one division).  Those of r1 -> r0 are exactly ``(-r0 x r1, l,
-    ...)``: IEEE subtraction is antisymmetric, so a reversed segment needs no second
-    evaluation."""
+    """The path sums (shoelace term ``r0 x r1``, length, edge-tensor terms
+    ``(e_x^2, e_x e_y)/l``) and the inverse length of the new segment r0 -> r1, as
+    ``(sums, inv)``, taken as the geometry pass takes them (one square root, one
+    division).  Those of r1 -> r0 are exactly ``(-r0 x r1, l, ...)``: IEEE subtraction
+    is antisymmetric, so a reversed segment needs no second evaluation.  (The sums are a
+    4-tuple, as those of :func:`_stored_segment`, so that :func:`_add` and
+    :func:`_reversed` compile once.)"""
     ex = x1 - x0
     ey = y1 - y0
     length = np.sqrt(ex * ex + ey * ey)
     inv = 1.0 / length
-    return x0 * y1 - x1 * y0, length, ex * ex * inv, ex * ey * inv, inv
+    return (x0 * y1 - x1 * y0, length, ex * ex * inv, ex * ey * inv), inv
 
 
 @_trial_math
@@ -588,10 +590,10 @@ def _keeps_flip(rule, length, inv_length, model, loads):
     half = 0.5 * length
     a2 = (half * px, half * py)
     b2 = (-half * px, -half * py)
-    xa2 = _segment(x[0], x[1], a2[0], a2[1])
-    a2z = _segment(a2[0], a2[1], z[0], z[1])
-    wb2 = _segment(w[0], w[1], b2[0], b2[1])
-    b2y = _segment(b2[0], b2[1], y[0], y[1])
+    xa2, inv_xa2 = _segment(x[0], x[1], a2[0], a2[1])
+    a2z, inv_a2z = _segment(a2[0], a2[1], z[0], z[1])
+    wb2, inv_wb2 = _segment(w[0], w[1], b2[0], b2[1])
+    b2y, inv_b2y = _segment(b2[0], b2[1], y[0], y[1])
     b2a2 = _stored_segment(b2, a2, a2[0] - b2[0], a2[1] - b2[1], length, inv_length)
     # (old path, new path) of C1..C4
     n1 = _changed_cell(cell1, _add(_add(xa, ab), bz), _add(xa2, a2z))
@@ -619,10 +621,10 @@ def _keeps_flip(rule, length, inv_length, model, loads):
     s2 = _cell_load(model, n2)
     s3 = _cell_load(model, n3)
     s4 = _cell_load(model, n4)
-    along = (_pull_along(s2, s3, y[0] - b2[0], y[1] - b2[1], b2y[4], px, py)
-             + _pull_along(s4, s2, w[0] - b2[0], w[1] - b2[1], wb2[4], px, py)
-             - _pull_along(s3, s1, x[0] - a2[0], x[1] - a2[1], xa2[4], px, py)
-             - _pull_along(s1, s4, z[0] - a2[0], z[1] - a2[1], a2z[4], px, py)
+    along = (_pull_along(s2, s3, y[0] - b2[0], y[1] - b2[1], inv_b2y, px, py)
+             + _pull_along(s4, s2, w[0] - b2[0], w[1] - b2[1], inv_wb2, px, py)
+             - _pull_along(s3, s1, x[0] - a2[0], x[1] - a2[1], inv_xa2, px, py)
+             - _pull_along(s1, s4, z[0] - a2[0], z[1] - a2[1], inv_a2z, px, py)
              + 2.0 * (s3[3] + s4[3]))
     return valid & (along < 0.0)
 
