@@ -58,7 +58,7 @@ from numba import njit  # noqa: E402
 
 import vertexflow as vf  # noqa: E402
 from vertexflow.defaults import PARALLEL_MIN_CELLS, frame_every_for  # noqa: E402
-from vertexflow.dynamics import Simulation, prepare_stress_free  # noqa: E402
+from vertexflow.dynamics import Simulation, background, prepare_stress_free  # noqa: E402
 
 #: Tilings of the 1000-cell tissue that give the larger sizes.
 TILINGS = {10_000: (5, 2), 100_000: (10, 10)}
@@ -182,6 +182,8 @@ def measure_point(n: int, beta: float, args) -> dict:
     tissue, model = warmed(n, beta, args.warmup, args.states)
     sim = Simulation(tissue, model, threads=1)
     sim.run(200)  # compile (or load the cache); leaves any transient of a tiling
+    background.wait()  # a run of 1000 cells switches to the vectorized trials at a record:
+    sim.run(200)  # time the kernel it then keeps (vertexflow.dynamics.background)
     ref = vf.hexagonal(n, seed=1)
     ref_forces = np.zeros_like(ref.positions)
     box = ref.box

@@ -135,6 +135,11 @@ LABELS_T1_MIN_PIXELS = 2.0       #: a contact counts for T1s once its edge is th
 #: (:mod:`vertexflow._kernels.parallel`); smaller ones stay on one, since sweeps
 #: parallelise over their points.
 PARALLEL_MIN_CELLS = 10_000
+#: One-thread runs of at least this many cells switch, once it is compiled (on another
+#: core, while they step), to the kernel that decides the T1 trials of the lengthening
+#: and energy rules in a vectorized loop (:mod:`vertexflow.dynamics.background`): about
+#: 15 % faster in the rhombile and fluid regimes at 1000 cells.
+VECTORIZED_TRIALS_MIN_CELLS = 1000
 #: Threads of a run of a large tissue; 0: all of numba's (``NUMBA_NUM_THREADS``, by
 #: default the number of cores).
 THREADS = 0

@@ -13,6 +13,7 @@ import numpy as np
 
 from .. import defaults
 from .._kernels import integrate, parallel
+from .._kernels.t1 import ENERGY, LENGTHENING
 from .._progress import progress_bar
 from ..analysis import State, T1RateCounter, measure
 from ..analysis.observables import Observables
@@ -21,6 +22,7 @@ from ..mesh import Box, Geometry
 from ..mesh.geometry import fill_geometry
 from ..physics import T1Records, VertexModel, t1_rule_code
 from ..validation import require_integer, require_number
+from . import background
 from .triggers import Updater, Writer
 
 
@@ -32,6 +34,9 @@ def check_threads(threads) -> int:
             f"threads = {threads} but numba has {numba.config.NUMBA_NUM_THREADS}; use at "
             "most that many, or set NUMBA_NUM_THREADS before starting Python")
     return threads
+
+#: Kernel codes of the T1 rules whose trials the vectorized kernel decides.
+IN_PLACE_RULES = (LENGTHENING, ENERGY)
 
 #: Flip-log capacity of one :func:`~vertexflow._kernels.integrate.advance` call.
 LOG_CAPACITY = 4096
@@ -231,6 +236,12 @@ class Simulation:
         numba.set_num_threads(self.threads or numba.config.NUMBA_NUM_THREADS)
         parallel_args = ((numba.get_num_threads() > 1,)
                          if self._advance is parallel.advance_parallel else ())
+        # the one-thread kernel with vectorized T1 trials, compiled on another core while the
+        # run steps and taken at a record once ready (vertexflow.dynamics.background)
+        vectorize = (self._advance is integrate.advance
+                     and t.n_cells >= defaults.VECTORIZED_TRIALS_MIN_CELLS
+                     and self._t1_code in IN_PLACE_RULES and self.model.shape_code == 0)
+        switch_at_record = False
         bar = progress_bar(int(n_steps), bool(progress), unit="step",
                            desc=progress if isinstance(progress, str) else "simulating")
         try:
@@ -243,13 +254,20 @@ class Simulation:
                               *(u.trigger.next_step(self.step + 1) for u in updaters))
                 stop = min(natural, self.step + max(1, CHUNK_VERTEX_STEPS // t.n_verts))
                 g = self._geom
-                done, status, cell, n_logged = self._advance(
-                    t.positions, t.he_src, t.he_tgt, t.he_cell, t.he_next, t.he_prev, t.he_twin,
-                    t.cell_he, t.edges, box, self.model.vector, self.model.shape_code,
-                    self.dt / self.gamma, strain_step, stop - self.step, self._t1_code,
-                    self.t1_threshold, self.t1_new_length, g.edge_vec, g.edge_len, g.edge_inv,
-                    g.area, g.perimeter, g.q_edge, g.q_active, g.centre, self._log_edge,
-                    self._log_cells, self._log_xy, self._log_step, 0, self.step, *parallel_args)
+                args = (t.positions, t.he_src, t.he_tgt, t.he_cell, t.he_next, t.he_prev,
+                        t.he_twin, t.cell_he, t.edges, box, self.model.vector,
+                        self.model.shape_code, self.dt / self.gamma, strain_step,
+                        stop - self.step, self._t1_code, self.t1_threshold, self.t1_new_length,
+                        g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge,
+                        g.q_active, g.centre, self._log_edge, self._log_cells, self._log_xy,
+                        self._log_step, 0, self.step, *parallel_args)
+                if switch_at_record:  # the first record after steps of this run has passed
+                    switch_at_record = False
+                    if background.ready(integrate.advance_vectorized, args):
+                        self._advance = integrate.advance_vectorized
+                    else:
+                        switch_at_record = vectorize  # ask again at the next record
+                done, status, cell, n_logged = self._advance(*args)
                 failed_at = self.step + done
                 self.step += done
                 if strain_step:
@@ -267,6 +285,7 @@ class Simulation:
                     self._renumber()
                     last = self._record(writers, T1Records.join(pending))
                     pending = []
+                    switch_at_record = vectorize
             if last is None or last["step"] != self.step:  # a run ending between records
                 last = self._record([w for w in writers if not w.has_step(self.step)],
                                     T1Records.join(pending))
