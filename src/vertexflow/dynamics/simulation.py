@@ -35,6 +35,7 @@ def check_threads(threads) -> int:
             "most that many, or set NUMBA_NUM_THREADS before starting Python")
     return threads
 
+
 #: Kernel codes of the T1 rules whose trials the vectorized kernel decides.
 IN_PLACE_RULES = (LENGTHENING, ENERGY)
 
