@@ -26,7 +26,7 @@ from numba import njit
 
 from .forces import distribute_forces, model_cell_coefficients
 from .geometry import geometry_kernel
-from .t1 import ENERGY, LENGTHENING, t1_sweep, trial_decisions
+from .t1 import t1_sweep, trial_decisions, trials_in_place
 
 
 #: Status codes returned by :func:`advance`.
@@ -63,8 +63,7 @@ def _advance_kernel(vectorized_trials: bool):
         eligible = np.zeros(he_src.shape[0], dtype=np.int8)  # the T1 sweep's memo (this call only)
         # the trials decided before each sweep (the vectorized kernel, rules that test a flip
         # in place); empty arrays: the sweep decides them itself, one by one
-        decided = (vectorized_trials and (t1_rule == LENGTHENING or t1_rule == ENERGY)
-                   and shape_code == 0)
+        decided = vectorized_trials and trials_in_place(t1_rule, shape_code)
         decisions = np.empty(edges.shape[0] if decided else 0, dtype=np.int8)
         touched = np.zeros(cell_he.shape[0] if decided else 0, dtype=np.int8)
         area_stress = np.empty((cell_he.shape[0], 3))

@@ -34,7 +34,7 @@ from numba import njit, prange, uint64
 from .forces import cell_coefficients, edge_force
 from .geometry import _edge_shape, _inertia_q, update_edge
 from .integrate import BAD_CELL, LOG_FULL, OK
-from .t1 import ENERGY, LENGTHENING, UNDECIDED, _decide_block, t1_sweep
+from .t1 import UNDECIDED, _decide_block, t1_sweep, trials_in_place
 
 # numba inlines these into the parallel loops (LLVM does not inline calls there, and a
 # call per edge or cell passing arrays costs more than the work)
@@ -203,7 +203,7 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
     pull = np.empty((he_src.shape[0], 2))
     decisions = np.empty(edges.shape[0], dtype=np.int8)
     touched = np.zeros(cell_he.shape[0], dtype=np.int8)
-    trials = (t1_rule == LENGTHENING or t1_rule == ENERGY) and shape_code == 0 and trials_first
+    trials = trials_in_place(t1_rule, shape_code) and trials_first
     outgoing_half_edges(he_src, vert_he)
     for k in range(n_steps):
         bad, n_short = geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he,

@@ -230,6 +230,15 @@ KEEP, REJECT, UNDECIDED, NOT_CANDIDATE = 1, 0, -1, -2
 UNKNOWN, ELIGIBLE, INELIGIBLE = 0, 1, 2
 
 
+@_scalar
+def trials_in_place(rule, shape_code):
+    """Whether the T1 ``rule`` tests a flip without making it (:func:`_keeps_flip`):
+    the lengthening and energy rules with the edge shape tensor (code 0).  These trials
+    are the ones that can be decided beforehand, a chunk at a time (:func:`trial_decisions`);
+    call ``trials_in_place.py_func`` from Python."""
+    return (rule == LENGTHENING or rule == ENERGY) and shape_code == 0
+
+
 @inner_kernel
 def _forget_eligibility(he_next, he_twin, cell_he, cells, eligible):
     """Mark unknown the eligibility of every edge of the four ``cells`` of a flip just made.
@@ -633,10 +642,10 @@ def _inline_twins(functions):
     """Twins of ``functions`` (name -> Python function) that numba inlines and that call
     one another's twins (they share one namespace of globals): the whole trial as one
     loop body, which LLVM vectorizes; calls to compiled helpers it would leave in place.
-    Only :func:`decide_trials` uses them, and only the threaded time step of large
-    tissues (compiled on first use) and :func:`trial_decisions` compile it: its
-    vectorized loop takes seconds to compile, which the time step of small tissues, and
-    so every cold start, does not pay.  Not cached on their own (they exist only inlined),
+    Only :func:`decide_trials` uses them, and only the kernels that decide trials
+    beforehand (the threaded time step of large tissues and
+    :func:`~vertexflow._kernels.integrate.advance_vectorized`, both compiled on first use)
+    compile it: its vectorized loop takes seconds to compile, which no cold start pays.  Not cached on their own (they exist only inlined),
     so their cache entries cannot mix with those of the originals."""
     namespace = dict(globals())
     for name, function in functions.items():
@@ -655,7 +664,7 @@ _keeps_flip_inlined = _INLINED["_keeps_flip"]
 def decide_trials(rule, length, inv_length, params, inp, n, keep):
     """``keep[k]`` = :func:`_keeps_flip` of column ``k`` of ``inp``, for ``k < n``: the
     trials of a chunk of candidates at once, in one loop that LLVM vectorizes (four
-    trials a step, about four times faster than one after the other)."""
+    trials a step: 48 ns a candidate with its gather, against about 60 one by one)."""
     model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
     for k in range(n):
         keep[k] = _keeps_flip_inlined(rule, length, inv_length, model, _column(inp, k))
@@ -713,8 +722,8 @@ def trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, t
     ``REJECT``; ``NOT_CANDIDATE`` for the others) for ``rule`` (lengthening or energy)
     and the edge shape tensor; fills the eligibility memo as :func:`t1_sweep` does.
     :func:`t1_sweep` then uses them wherever no flip has changed the candidate's cells.
-    The one-thread form of :func:`~vertexflow._kernels.parallel.trial_decisions_parallel`
-    (which the threaded time step calls); no time step calls this one."""
+    The one-thread form of :func:`~vertexflow._kernels.parallel.trial_decisions_parallel`;
+    :func:`~vertexflow._kernels.integrate.advance_vectorized` calls it before every sweep."""
     _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, threshold,
                   new_length, params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
                   decisions, np.int64(0), edges.shape[0])
@@ -769,6 +778,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
     bad = -1
     n_start = n_logged
     precomputed = decisions.shape[0] > 0
+    in_place = trials_in_place(rule, shape_code)
     for k in range(edges.shape[0]):
         if n_logged >= capacity:
             break
@@ -799,7 +809,7 @@ def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell
         length = new_length
         if rule == DOUBLE:
             length = 2.0 * np.sqrt(length2)
-        if tested and shape_code == 0:  # the edge tensor: decide without touching the mesh
+        if tested and in_place:  # the edge tensor: decide without touching the mesh
             if precomputed and decisions[k] >= 0 and not (
                     touched[c1] or touched[c2] or touched[c3] or touched[c4]):
                 keep = decisions[k] == KEEP

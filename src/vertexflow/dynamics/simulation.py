@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import defaults
 from .._kernels import integrate, parallel
-from .._kernels.t1 import ENERGY, LENGTHENING
+from .._kernels.t1 import trials_in_place
 from .._progress import progress_bar
 from ..analysis import State, T1RateCounter, measure
 from ..analysis.observables import Observables
@@ -35,9 +35,6 @@ def check_threads(threads) -> int:
             "most that many, or set NUMBA_NUM_THREADS before starting Python")
     return threads
 
-
-#: Kernel codes of the T1 rules whose trials the vectorized kernel decides.
-IN_PLACE_RULES = (LENGTHENING, ENERGY)
 
 #: Flip-log capacity of one :func:`~vertexflow._kernels.integrate.advance` call.
 LOG_CAPACITY = 4096
@@ -241,8 +238,8 @@ class Simulation:
         # run steps and taken at a record once ready (vertexflow.dynamics.background)
         vectorize = (self._advance is integrate.advance
                      and t.n_cells >= defaults.VECTORIZED_TRIALS_MIN_CELLS
-                     and self._t1_code in IN_PLACE_RULES and self.model.shape_code == 0)
-        switch_at_record = False
+                     and trials_in_place.py_func(self._t1_code, self.model.shape_code))
+        ask_at_record = False
         bar = progress_bar(int(n_steps), bool(progress), unit="step",
                            desc=progress if isinstance(progress, str) else "simulating")
         try:
@@ -262,12 +259,11 @@ class Simulation:
                         g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge,
                         g.q_active, g.centre, self._log_edge, self._log_cells, self._log_xy,
                         self._log_step, 0, self.step, *parallel_args)
-                if switch_at_record:  # the first record after steps of this run has passed
-                    switch_at_record = False
+                if ask_at_record:  # after a record that followed steps of this run
+                    ask_at_record = False
                     if background.ready(integrate.advance_vectorized, args):
                         self._advance = integrate.advance_vectorized
-                    else:
-                        switch_at_record = vectorize  # ask again at the next record
+                        vectorize = False  # switched: stop asking
                 done, status, cell, n_logged = self._advance(*args)
                 failed_at = self.step + done
                 self.step += done
@@ -286,7 +282,7 @@ class Simulation:
                     self._renumber()
                     last = self._record(writers, T1Records.join(pending))
                     pending = []
-                    switch_at_record = vectorize
+                    ask_at_record = vectorize
             if last is None or last["step"] != self.step:  # a run ending between records
                 last = self._record([w for w in writers if not w.has_step(self.step)],
                                     T1Records.join(pending))
