@@ -187,9 +187,11 @@ def measure_point(n: int, beta: float, args) -> dict:
     ref = vf.hexagonal(n, seed=1)
     ref_forces = np.zeros_like(ref.positions)
     box = ref.box
+    # 64-bit indices, as the yardstick had when issue 10 was filed (tissues have 32 since)
+    links = [a.astype(np.int64) for a in (ref.he_src, ref.he_tgt, ref.he_next, ref.cell_he)]
 
     def yard(k):
-        yardstick(ref.positions, ref.he_src, ref.he_tgt, ref.he_next, ref.cell_he, box.Lx, box.Ly,
+        yardstick(ref.positions, *links, box.Lx, box.Ly,
                   model.K_A, model.A0, model.K_P, model.P0, 0.01, k, ref_forces)
 
     yard(1)

@@ -65,6 +65,27 @@ def test_copy_is_deep():
     t.validate()
 
 
+def test_index_arrays_are_int32_whatever_they_are_built_from():
+    t = vf.voronoi(30, seed=1)
+    names = ("he_src", "he_tgt", "he_cell", "he_next", "he_prev", "he_twin", "cell_he")
+    wide = vf.Tissue(t.positions, *(getattr(t, n).astype(np.int64) for n in names), box=t.box)
+    for name in names:
+        assert getattr(wide, name).dtype == vf.mesh.INDEX == np.int32
+        assert np.array_equal(getattr(wide, name), getattr(t, name))
+    assert wide.edges.dtype == np.int32
+    wide.validate()
+    # a tissue pickled by a version with int64 indices (the state pickle restores)
+    old = vf.Tissue.__new__(vf.Tissue)
+    state = {n: getattr(t, n).astype(np.int64) for n in names}
+    state.update(positions=t.positions.copy(), box=t.box, _edges=t.edges.astype(np.int64))
+    old.__setstate__(state)
+    assert all(getattr(old, n).dtype == np.int32 for n in names) and old.edges.dtype == np.int32
+    old.check_arrays()
+    wide.he_next = wide.he_next.astype(np.int64)  # replaced after construction: refused
+    with pytest.raises(MeshError, match="expected a C-contiguous int32"):
+        wide.check_arrays()
+
+
 def _broken_twin(t):
     t.he_twin[0] = t.he_twin[1]
 

@@ -109,8 +109,9 @@ def vertex_cluster_kernel(points, offsets, order, he_src, threshold, labels):
                 dx = points[b, 0] - points[a, 0]
                 dy = points[b, 1] - points[a, 1]
                 if dx * dx + dy * dy < thr2:
-                    ra = _find(parent, he_src[order[a]])
-                    rb = _find(parent, he_src[order[b]])
+                    # np.int64: one specialisation of _find for int32 and int64 indices
+                    ra = _find(parent, np.int64(he_src[order[a]]))
+                    rb = _find(parent, np.int64(he_src[order[b]]))
                     if ra < rb:
                         parent[rb] = ra
                     elif rb < ra:

@@ -39,7 +39,7 @@ def renumber_kernel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twi
         if new_he[h] < 0:
             new_he[h] = k
             k += 1
-    work = np.empty(n_h, dtype=np.int64)
+    work = np.empty_like(he_next)  # the dtype of the tissue's index arrays
     for h in range(n_h):  # work = old half-edge of every new one
         work[new_he[h]] = h
     new_vert = np.full(n_v, -1, dtype=np.int64)

@@ -86,7 +86,8 @@ def update_outgoing(he_src, he_prev, he_twin, flipped, vert_he):
     after h in C1 and C2 change their source between them).  The smallest half-edge
     leaving a vertex is the smallest of its rotation cycle ``g, twin[prev[g]], ...``."""
     for j in range(flipped.shape[0]):
-        for v_he in (flipped[j], he_twin[flipped[j]]):
+        for end in range(2):  # not a tuple: flipped and he_twin may differ in dtype
+            v_he = flipped[j] if end == 0 else he_twin[flipped[j]]
             smallest = v_he
             g = he_twin[he_prev[v_he]]
             while g != v_he:

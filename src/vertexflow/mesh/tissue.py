@@ -7,8 +7,8 @@ counterclockwise.  On a free boundary the half-edges with no cell on their left 
 ``cell == -1`` and ``next`` walks the outer boundary.  Polygons may have any number of sides
 (>= 3) and vertices any degree.
 
-All arrays are flat numpy arrays (int64 indices, float64 positions) so that the numba
-kernels of :mod:`vertexflow._kernels` work on them directly.  :meth:`Tissue.halfedge_table`
+All arrays are flat numpy arrays (:data:`INDEX` = int32 indices, float64 positions) so
+that the numba kernels of :mod:`vertexflow._kernels` work on them directly.  :meth:`Tissue.halfedge_table`
 and :meth:`Tissue.from_halfedge_table` are the stored form of a tissue (one trajectory
 frame); :meth:`Tissue.validate` names the first broken invariant.
 """
@@ -26,6 +26,10 @@ from .box import Box
 from .geometry import cell_polygons, compute_geometry
 
 NO_CELL = -1
+#: dtype of every index array of a tissue.  32 bits, not 64: the time step streams these
+#: arrays from memory at 10^4-10^5 cells, where halving them makes a step 12-24 % faster
+#: (README, "Speed"); they address up to 2^31 - 1 half-edges.
+INDEX = np.int32
 
 
 @dataclass
@@ -36,14 +40,17 @@ class Tissue:
     ----------
     positions : (n_verts, 2) float64
         Vertex positions in units of sqrt(A0).
-    he_src, he_tgt, he_cell, he_next, he_prev, he_twin : (n_half_edges,) int64
+    he_src, he_tgt, he_cell, he_next, he_prev, he_twin : (n_half_edges,) int32
         Half-edge arrays (see the module docstring).
-    cell_he : (n_cells,) int64
+    cell_he : (n_cells,) int32
         The smallest half-edge of every cell, the start of its boundary walk (kept
         canonical by T1 flips, so that a tissue rebuilt from stored arrays is walked in
         exactly the same order).
     box : Box
         Periodic (possibly sheared) box or a free boundary.
+
+    The index arrays are converted to :data:`INDEX` (int32) and the positions to float64
+    if given otherwise (a copy only then).
     """
 
     positions: np.ndarray
@@ -55,6 +62,19 @@ class Tissue:
     he_twin: np.ndarray
     cell_he: np.ndarray
     box: Box = field(default_factory=Box.free)
+
+    def __post_init__(self):
+        if isinstance(self.positions, np.ndarray):
+            self.positions = np.ascontiguousarray(self.positions, dtype=np.float64)
+        for name in _ARRAYS[1:]:
+            arr = getattr(self, name)
+            if isinstance(arr, np.ndarray) and np.issubdtype(arr.dtype, np.integer):
+                setattr(self, name, np.ascontiguousarray(arr, dtype=INDEX))
+
+    def __setstate__(self, state):  # a tissue pickled by an older version had int64 indices
+        self.__dict__.update(state)
+        self.__dict__.pop("_edges", None)
+        self.__post_init__()
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -158,7 +178,7 @@ class Tissue:
             n = boundary_from[int(tgt[b])]
             nxt[b] = n
             prv[n] = b
-        as_i = lambda a: np.asarray(a, dtype=np.int64)  # noqa: E731
+        as_i = lambda a: np.asarray(a, dtype=INDEX)  # noqa: E731
         tissue = cls(positions, as_i(src), as_i(tgt), as_i(cell_of), as_i(nxt), as_i(prv),
                      as_i(twin), cell_he, box)
         tissue.validate()
@@ -169,13 +189,13 @@ class Tissue:
         """Inverse of :meth:`halfedge_table`: ``prev`` and ``cell_he`` are derived (the
         smallest half-edge of every cell, as T1 flips keep it).  Not validated, so that a
         stored frame is restored exactly as it was."""
-        he = np.asarray(halfedges, dtype=np.int64)
+        he = np.asarray(halfedges, dtype=INDEX)
         src, tgt, cell, nxt, twin = (np.ascontiguousarray(he[:, k]) for k in range(5))
         prev = np.empty_like(nxt)
         prev[nxt] = np.arange(nxt.shape[0])
         n_cells = int(cell.max()) + 1
         inner = np.flatnonzero(cell >= 0)
-        cell_he = np.empty(n_cells, dtype=np.int64)
+        cell_he = np.empty(n_cells, dtype=INDEX)
         cell_he[cell[inner][::-1]] = inner[::-1]  # the first half-edge of every cell
         return cls(np.array(positions, dtype=np.float64), src, tgt, cell, nxt, prev, twin,
                    cell_he, box)
@@ -224,7 +244,7 @@ class Tissue:
         this list never changes during a run."""
         cached = self.__dict__.get("_edges")
         if cached is None or cached.shape[0] != self.n_edges:
-            cached = np.flatnonzero(self.he_twin > np.arange(self.n_half_edges)).astype(np.int64)
+            cached = np.flatnonzero(self.he_twin > np.arange(self.n_half_edges)).astype(INDEX)
             self.__dict__["_edges"] = cached
         return cached
 
@@ -247,13 +267,13 @@ class Tissue:
     def check_arrays(self) -> None:
         """The cheap checks that must pass before any kernel reads the arrays (O(n), done
         by every public function that computes on a tissue): shapes, dtypes (float64
-        positions, int64 indices, C order), finite positions, index ranges, and the
+        positions, int32 indices, C order), finite positions, index ranges, and the
         twin and next links (``twin[twin[h]] == h``, ``src[next[h]] == tgt[h]``).  A
         :class:`MeshError` names the first that fails; :meth:`validate` checks the rest."""
         n_h, n_v, n_c = self.n_half_edges, self.n_verts, self.n_cells
         for name in _ARRAYS:
             arr = getattr(self, name)
-            kind, dtype = ("f", np.float64) if name == "positions" else ("i", np.int64)
+            kind, dtype = ("f", np.float64) if name == "positions" else ("i", INDEX)
             if not isinstance(arr, np.ndarray) or arr.dtype != dtype or not arr.flags.c_contiguous:
                 raise MeshError(f"{name} is {type(arr).__name__} of dtype "
                                 f"{getattr(arr, 'dtype', None)}; expected a C-contiguous "

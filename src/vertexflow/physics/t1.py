@@ -58,6 +58,7 @@ from .._kernels.t1 import (DOUBLE, ENERGY, FIXED, LENGTHENING, LOG_CELLS, NO_DEC
                            flip_edge, t1_cells, t1_sweep)
 from ..defaults import DEFAULT_T1_RULE, T1_NEW_LENGTH_FACTOR, T1_THRESHOLD
 from ..errors import ParameterError
+from ..mesh.tissue import INDEX
 from ..validation import lookup
 
 #: The T1 rules (see the module docstring) and the integer codes the kernels use.
@@ -161,7 +162,7 @@ def apply_t1_rule(tissue, model, rule: str = DEFAULT_T1_RULE, threshold: float =
     new_length = T1_NEW_LENGTH_FACTOR * threshold if new_length is None else float(new_length)
     if not new_length > 0:
         raise ParameterError(f"new_length = {new_length!r}; expected a positive length")
-    edges = tissue.edges if edges is None else np.asarray(edges, dtype=np.int64)
+    edges = tissue.edges if edges is None else np.asarray(edges, dtype=INDEX)
     if edges.ndim != 1 or (edges.size and not (0 <= edges.min() and edges.max() < tissue.n_half_edges)):
         raise ParameterError(f"edges must be half-edge indices in 0..{tissue.n_half_edges - 1}")
     geom = model.geometry(tissue)
