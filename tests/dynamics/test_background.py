@@ -14,7 +14,7 @@ from vertexflow.dynamics import background
 def _run(kernel, rule, steps=600, shape="edge"):
     tissue = vf.voronoi(150, seed=4)
     sim = vf.Simulation(tissue, vf.VertexModel(beta=0.45, shape_tensor=shape), t1_rule=rule)
-    sim._advance = kernel
+    sim._one_thread = kernel
     sim.run(steps)
     return tissue.positions.copy(), tissue.he_next.copy(), sim.t1.n_total
 
@@ -35,11 +35,11 @@ def test_a_run_switches_at_a_record_once_compiled_and_nothing_changes(monkeypatc
     sim.run(300)  # its records ask for the kernel: compiled (or loaded) in the background
     background.wait(timeout=120)
     sim.run(300)
-    assert sim._advance is integrate.advance_vectorized
+    assert sim._one_thread is integrate.advance_vectorized
     monkeypatch.setattr(defaults, "VECTORIZED_TRIALS_MIN_CELLS", 10**9)
     ref = vf.Simulation(vf.voronoi(150, seed=4), vf.VertexModel(beta=0.45), record_every=100)
     ref.run(600)
-    assert ref._advance is integrate.advance
+    assert ref._one_thread is integrate.advance
     assert np.array_equal(ref.tissue.positions, tissue.positions)
     assert ref.t1.n_total == sim.t1.n_total > 5
 
@@ -55,4 +55,4 @@ def test_runs_the_vectorized_trials_do_not_help_keep_their_kernel(monkeypatch, c
     sim.run(300)
     background.wait(timeout=120)
     sim.run(300)
-    assert sim._advance is integrate.advance
+    assert sim._one_thread is integrate.advance

@@ -1,6 +1,7 @@
 """Runs of large tissues (parallel kernels, renumbering) through the runner: a split and
 resumed run repeats the uninterrupted one bit for bit, as small runs do."""
 
+import numba
 import pytest
 from conftest import assert_same_trajectory, quiet_run
 
@@ -36,6 +37,7 @@ def small_is_large(monkeypatch):
     return counts
 
 
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="the threaded kernel needs two")
 def test_a_split_large_tissue_run_resumes_bit_for_bit(tmp_path, small_is_large):
     config = RunConfig(init="voronoi", cells=150, beta=0.45, steps=2000, seed=3,
                        record_every=100, frame_every=500)

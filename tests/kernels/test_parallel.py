@@ -1,6 +1,6 @@
-"""The multi-threaded time step of large tissues (vertexflow._kernels.parallel): the same
-forces as the serial kernel and the NumPy reference, and trajectories independent of the
-thread count, of chunking and of resuming."""
+"""The multi-threaded time step of large tissues (vertexflow._kernels.parallel): the
+forces and trajectories of the one-thread kernel bit for bit, independent of the thread
+count and of chunking, and the forces of the NumPy reference."""
 
 import numba
 import numpy as np
@@ -21,44 +21,55 @@ def small_parallel(monkeypatch):
     monkeypatch.setattr(defaults, "PARALLEL_MIN_CELLS", 100)
 
 
+def _outgoing(tissue):
+    start = np.empty(tissue.n_verts + 1, dtype=np.int64)
+    out = np.empty_like(tissue.he_src)
+    parallel.outgoing_half_edges(tissue.he_src, tissue.he_twin, tissue.edges, start, out)
+    return start, out
+
+
 def _gathered_forces(tissue, model):
     g = vf.compute_geometry(tissue, model.shape_tensor)
     area_stress, tension = np.empty((tissue.n_cells, 3)), np.empty(tissue.n_cells)
-    vert_he = np.empty(tissue.n_verts, dtype=np.int64)
-    parallel.outgoing_half_edges(tissue.he_src, vert_he)
     out, pull = np.empty((tissue.n_verts, 2)), np.empty((tissue.n_half_edges, 2))
-    parallel.forces_parallel(tissue.he_cell, tissue.he_prev, tissue.he_twin, tissue.edges,
-                             g.edge_vec, g.edge_inv, g.area, g.perimeter, g.q_active,
-                             model.vector, vert_he, area_stress, tension, pull, out)
+    parallel.forces_parallel(tissue.he_cell, tissue.he_twin, tissue.edges, g.edge_vec,
+                             g.edge_inv, g.area, g.perimeter, g.q_active, model.vector,
+                             *_outgoing(tissue), area_stress, tension, pull, out)
     return out
 
 
 @pytest.mark.parametrize("shape", ["edge", "area_inertia"])
-def test_gathered_forces_are_the_scattered_ones_and_the_reference(shape):
+def test_gathered_forces_are_the_scattered_ones_bit_for_bit_and_the_reference(shape):
     tissue = vf.voronoi(60, seed=3)
     tissue = ref.sheared(tissue, 0.3)
     model = vf.VertexModel(beta=0.4, P0=3.7, shape_tensor=shape)
     gathered = _gathered_forces(tissue, model)
     scale = np.abs(gathered).max()
-    # the same three terms per vertex summed in another order: round-off only
-    np.testing.assert_allclose(gathered, model.forces(tissue), rtol=0, atol=1e-15 * scale)
+    # the scatter's terms summed in the scatter's order
+    np.testing.assert_array_equal(gathered, model.forces(tissue))
     np.testing.assert_allclose(gathered, ref.forces(tissue, model), rtol=0, atol=1e-12 * scale)
 
 
 def test_gathered_forces_on_a_free_sheet():
     tissue = ref.free_square_sheet(3, noise=0.05, seed=2)
     model = vf.VertexModel(beta=0.2)
-    np.testing.assert_allclose(_gathered_forces(tissue, model), ref.forces(tissue, model),
-                               rtol=0, atol=1e-12)
+    gathered = _gathered_forces(tissue, model)
+    np.testing.assert_array_equal(gathered, model.forces(tissue))
+    np.testing.assert_allclose(gathered, ref.forces(tissue, model), rtol=0, atol=1e-12)
 
 
 def test_outgoing_half_edges_updated_at_the_flips_equal_a_full_recount():
     from vertexflow.physics.t1 import flippable_edges, t1_flip
 
     tissue = vf.voronoi(60, seed=3)
-    vert_he = np.empty(tissue.n_verts, dtype=np.int64)
-    parallel.outgoing_half_edges(tissue.he_src, vert_he)
-    before = vert_he.copy()
+    start, vert_out = _outgoing(tissue)
+    assert np.array_equal(start[1:] - start[:-1], tissue.vertex_degrees())
+    for i in range(tissue.n_verts):  # every vertex's half-edges, in the order of their edges
+        listed = vert_out[start[i]:start[i + 1]]
+        assert np.all(tissue.he_src[listed] == i)
+        keys = np.minimum(listed, tissue.he_twin[listed])
+        assert np.all(np.diff(keys) > 0)
+    before = vert_out.copy()
     flipped = []
     for h in flippable_edges(tissue)[::3]:
         if len(flipped) < 8 and h in flippable_edges(tissue):  # still, after the others
@@ -66,11 +77,12 @@ def test_outgoing_half_edges_updated_at_the_flips_equal_a_full_recount():
             flipped.append(h)
     flipped = np.array(flipped)
     tissue.validate()
-    parallel.update_outgoing(tissue.he_src, tissue.he_prev, tissue.he_twin, flipped, vert_he)
-    full = np.empty_like(vert_he)
-    parallel.outgoing_half_edges(tissue.he_src, full)
+    parallel.update_outgoing(tissue.he_src, tissue.he_prev, tissue.he_twin, flipped, start,
+                             vert_out)
+    full_start, full = _outgoing(tissue)
     assert len(flipped) == 8 and not np.array_equal(full, before), "the flips changed nothing"
-    np.testing.assert_array_equal(vert_he, full)
+    np.testing.assert_array_equal(start, full_start)
+    np.testing.assert_array_equal(vert_out, full)
 
 
 def _fluid(seed=4):
@@ -79,10 +91,18 @@ def _fluid(seed=4):
     return tissue, model
 
 
-def test_only_large_tissues_take_the_parallel_kernels(small_parallel):
+def test_only_large_tissues_on_several_threads_take_the_parallel_kernels(small_parallel):
     tissue, model = _fluid()
-    assert vf.Simulation(tissue, model)._advance is parallel.advance_parallel
-    assert vf.Simulation(vf.voronoi(50, seed=1), model)._advance is integrate.advance
+    threads = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        assert vf.Simulation(tissue, model)._kernel() is integrate.advance
+        if numba.config.NUMBA_NUM_THREADS > 1:
+            numba.set_num_threads(2)
+            assert vf.Simulation(tissue, model)._kernel() is parallel.advance_parallel
+            assert vf.Simulation(vf.voronoi(50, seed=1), model)._kernel() is integrate.advance
+    finally:
+        numba.set_num_threads(threads)
 
 
 @TWO_THREADS
@@ -101,14 +121,24 @@ def test_trajectories_do_not_depend_on_the_thread_count_or_on_chunks(small_paral
         assert np.array_equal(runs[0][1], other[1]) and runs[0][2] == other[2], k
 
 
-def test_parallel_and_serial_kernels_agree_to_round_off(small_parallel):
-    tissue, model = _fluid(seed=5)
-    a, b = tissue.copy(), tissue.copy()
-    vf.Simulation(a, model, threads=1).run(20)
-    sim = vf.Simulation(b, model)
-    sim._advance = integrate.advance
-    sim.run(20)
-    np.testing.assert_allclose(a.positions, b.positions, rtol=0, atol=1e-12)
+@pytest.mark.parametrize("rule, shape", [("lengthening", "edge"), ("energy", "edge"),
+                                         ("fixed", "area_inertia")])
+def test_the_parallel_kernel_makes_the_serial_kernels_arithmetic(rule, shape):
+    """On one thread as on all of numba's, with flips, under a shear rate: the same bits."""
+    model = vf.VertexModel(beta=0.45, shape_tensor=shape)
+    results = []
+    for kernel, threads in ((integrate.advance, 1), (parallel.advance_parallel, 1),
+                            (parallel.advance_parallel, numba.config.NUMBA_NUM_THREADS)):
+        tissue = vf.voronoi(150, seed=5)
+        sim = vf.Simulation(tissue, model, t1_rule=rule)
+        sim._kernel = lambda kernel=kernel: kernel
+        sim.threads = threads
+        sim.run(300, strain_rate=0.01)
+        results.append((tissue.positions, tissue.he_next, tissue.box.strain, sim.t1.n_total))
+    assert results[0][3] > 5, "too few flips: the test checks little of the T1 path"
+    for other in results[1:]:
+        for a, b in zip(results[0], other):
+            assert np.array_equal(a, b)
 
 
 def test_the_thread_count_is_checked():

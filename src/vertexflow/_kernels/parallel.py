@@ -10,20 +10,23 @@ output from one thread only and sums nothing across threads:
   cell is a ``min`` reduction, exact in any order;
 * the T1 sweep stays serial, but the in-place trials of its candidates (nearly all of
   its work in the rhombile and fluid regimes, where hundreds of collapsed edges are
-  tested every step and few flip) are evaluated beforehand on threads, when there is more
-  than one, a chunk of candidates at a time in a vectorized loop
-  (:func:`trial_decisions_parallel`); the sweep uses them wherever no flip has changed the
-  candidate's cells, so it makes the same flips as the serial one, bit for bit;
-* forces are *gathered*: every vertex sums the forces of the edges around it, in the
-  order of its outgoing half-edges starting from the smallest index (a canonical order
-  that depends on the mesh only; recomputed after every sweep that flips), instead of
-  every edge adding to its two ends
-  (:func:`~vertexflow._kernels.forces.distribute_forces`, a scatter that would race).
+  tested every step and few flip) are evaluated beforehand on threads, a chunk of
+  candidates at a time in a vectorized loop (:func:`trial_decisions_parallel`); the sweep
+  uses them wherever no flip has changed the candidate's cells, so it makes the same
+  flips as the serial one, bit for bit;
+* forces are *gathered*: every vertex sums the forces of the edges around it, from zero
+  and in the order in which the serial scatter
+  (:func:`~vertexflow._kernels.forces.distribute_forces`, which would race on threads)
+  adds them to it, that of their edges in ``edges`` (a table of every vertex's outgoing
+  half-edges in that order, updated at the two vertices of every flip).
 
-So the result is the same bit for bit for any number of threads, and a resumed run
-repeats an uninterrupted one.  It differs from the serial scatter only by the order of
-the three terms summed per vertex (round-off, about 1e-16 relative).  The kernels are
-compiled on first use only, so runs of small tissues never pay for their compilation.
+So a step makes the arithmetic of the one-thread kernel
+(:func:`~vertexflow._kernels.integrate.advance`) bit for bit, on any number of threads,
+and a resumed run repeats an uninterrupted one.  A run takes this kernel only on more
+than one thread: on one, its extra pass over the half-edges (the forces of every edge on
+its ends, stored to be gathered) makes it 8-20 % slower than the scatter at 10^4-10^5
+cells.  The kernels are compiled on first use only, so runs of small tissues never pay
+for their compilation.
 """
 
 from __future__ import annotations
@@ -73,41 +76,73 @@ def geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edge
 
 
 @njit(cache=True, error_model="numpy")
-def outgoing_half_edges(he_src, vert_he):
-    """Fill ``vert_he`` (V,) with the smallest half-edge leaving every vertex."""
-    for h in range(he_src.shape[0] - 1, -1, -1):
-        vert_he[he_src[h]] = h
+def outgoing_half_edges(he_src, he_twin, edges, vert_start, vert_out):
+    """The half-edges leaving every vertex, in the order in which
+    :func:`~vertexflow._kernels.forces.distribute_forces` adds their forces to it.
+
+    Fills ``vert_start`` (V + 1,) and ``vert_out`` (H,): the half-edges leaving vertex i
+    are ``vert_out[vert_start[i]:vert_start[i + 1]]``, in the order of their edges in
+    ``edges``, which is ascending (:attr:`~vertexflow.mesh.Tissue.edges`; an edge ``e``
+    adds to its source with ``e`` and to its target with ``twin[e]``).  T1 flips keep every vertex's number of edges, so only the lists of
+    the flipped edges' ends change (:func:`update_outgoing`)."""
+    n_v = vert_start.shape[0] - 1
+    for i in range(n_v + 1):
+        vert_start[i] = 0
+    for h in range(he_src.shape[0]):
+        vert_start[he_src[h] + 1] += 1
+    for i in range(n_v):
+        vert_start[i + 1] += vert_start[i]
+    filled = vert_start[:n_v].copy()
+    for k in range(edges.shape[0]):
+        e = edges[k]
+        t = he_twin[e]
+        vert_out[filled[he_src[e]]] = e
+        filled[he_src[e]] += 1
+        vert_out[filled[he_src[t]]] = t
+        filled[he_src[t]] += 1
 
 
 @njit(cache=True, error_model="numpy")
-def update_outgoing(he_src, he_prev, he_twin, flipped, vert_he):
+def update_outgoing(he_src, he_prev, he_twin, flipped, vert_start, vert_out):
     """:func:`outgoing_half_edges` after the flips of the half-edges ``flipped``, for the
     only vertices whose outgoing half-edges a flip changes: its two ends (the half-edges
-    after h in C1 and C2 change their source between them).  The smallest half-edge
-    leaving a vertex is the smallest of its rotation cycle ``g, twin[prev[g]], ...``."""
+    after h in C1 and C2 change their source between them).  The half-edges leaving a
+    vertex are its rotation cycle ``g, twin[prev[g]], ...``; each list is sorted by the
+    position of its edges in ``edges``, that is by ``min(g, twin[g])``."""
     for j in range(flipped.shape[0]):
         for end in range(2):  # not a tuple: flipped and he_twin may differ in dtype
-            v_he = flipped[j] if end == 0 else he_twin[flipped[j]]
-            smallest = v_he
-            g = he_twin[he_prev[v_he]]
-            while g != v_he:
-                if g < smallest:
-                    smallest = g
+            g0 = flipped[j] if end == 0 else he_twin[flipped[j]]
+            first = vert_start[he_src[g0]]
+            n = 0
+            g = g0
+            while True:
+                vert_out[first + n] = g
+                n += 1
                 g = he_twin[he_prev[g]]
-            vert_he[he_src[v_he]] = smallest
+                if g == g0:
+                    break
+            for a in range(first + 1, first + n):  # insertion sort: a handful of entries
+                g = vert_out[a]
+                key = min(g, he_twin[g])
+                b = a
+                while b > first and min(vert_out[b - 1], he_twin[vert_out[b - 1]]) > key:
+                    vert_out[b] = vert_out[b - 1]
+                    b -= 1
+                vert_out[b] = g
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def forces_parallel(he_cell, he_prev, he_twin, edges, edge_vec, edge_inv, area, perimeter,
-                    q_active, params, vert_he, area_stress, tension, pull, forces):
+def forces_parallel(he_cell, he_twin, edges, edge_vec, edge_inv, area, perimeter, q_active,
+                    params, vert_start, vert_out, area_stress, tension, pull, forces):
     """Per-cell coefficients, the force of every edge on its two ends, then the force on
-    every vertex gathered from its edges.
+    every vertex gathered from its edges: the forces of
+    :func:`~vertexflow._kernels.forces.distribute_forces` bit for bit.
 
     ``pull`` (H, 2) is a work array: ``pull[g]`` is the force of the edge of g on the
     source of g, evaluated as the scatter does (on the edge's half-edge in ``edges``, by
-    :func:`~vertexflow._kernels.forces.edge_force`), so each term has the scatter's bits.
-    Around vertex i the outgoing half-edges are ``g, twin[prev[g]], ...``; the sum starts
-    at the smallest of them, ``vert_he[i]`` (:func:`outgoing_half_edges`).
+    :func:`~vertexflow._kernels.forces.edge_force`), so each term has the scatter's bits;
+    every vertex sums them from zero in the scatter's order, that of
+    ``vert_start, vert_out`` (:func:`outgoing_half_edges`).
     """
     for c in prange(area.shape[0]):
         _cell_coefficients(area, perimeter, q_active, params, area_stress, tension, c)
@@ -137,16 +172,12 @@ def forces_parallel(he_cell, he_prev, he_twin, edges, edge_vec, edge_inv, area, 
         pull[t, 0] = ax - tx
         pull[t, 1] = ay - ty
     for i in prange(forces.shape[0]):
-        g0 = vert_he[i]
         fx = 0.0
         fy = 0.0
-        g = g0
-        while True:
+        for a in range(vert_start[i], vert_start[i + 1]):
+            g = uint64(vert_out[a])
             fx += pull[g, 0]
             fy += pull[g, 1]
-            g = he_twin[he_prev[g]]
-            if g == g0:
-                break
         forces[i, 0] = fx
         forces[i, 1] = fy
 
@@ -186,26 +217,23 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
                      edges, box, params, shape_code, dt_over_gamma, strain_step, n_steps,
                      t1_rule, t1_threshold, t1_new_length, edge_vec, edge_len, edge_inv, area,
                      perimeter, q_edge, q_active, centre, log_edge, log_cells, log_xy, log_step,
-                     n_logged, first_step, trials_first):
-    """:func:`~vertexflow._kernels.integrate.advance` (same arguments, same returns) with
-    the passes of this module; the thread count is numba's (``numba.set_num_threads``).
-    ``trials_first``: decide the T1 trials before each sweep
-    (:func:`trial_decisions_parallel`), which the run does on more than one thread (on
-    one it was 12 % faster at 10^4 cells but 3-9 % slower at 10^5, where its extra pass
-    over the edges costs more than the vectorized trials save); the flips are the same
-    either way."""
+                     n_logged, first_step):
+    """:func:`~vertexflow._kernels.integrate.advance` (same arguments, same returns, the
+    same arithmetic) with the passes of this module; the thread count is numba's
+    (``numba.set_num_threads``)."""
     capacity = log_edge.shape[0]
     n_verts = positions.shape[0]
     eligible = np.zeros(he_src.shape[0], dtype=np.int8)
     area_stress = np.empty((cell_he.shape[0], 3))
     tension = np.empty(cell_he.shape[0])
     forces = np.empty((n_verts, 2))
-    vert_he = np.empty(n_verts, dtype=np.int64)
+    vert_start = np.empty(n_verts + 1, dtype=np.int64)
+    vert_out = np.empty_like(he_src)
     pull = np.empty((he_src.shape[0], 2))
     decisions = np.empty(edges.shape[0], dtype=np.int8)
     touched = np.zeros(cell_he.shape[0], dtype=np.int8)
-    trials = trials_in_place(t1_rule, shape_code) and trials_first
-    outgoing_half_edges(he_src, vert_he)
+    trials = trials_in_place(t1_rule, shape_code)
+    outgoing_half_edges(he_src, he_twin, edges, vert_start, vert_out)
     for k in range(n_steps):
         bad, n_short = geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he,
                                          edges, box, shape_code, edge_vec, edge_len, edge_inv,
@@ -228,11 +256,11 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
                                      first_step + k, decisions, touched)
             if n_logged > n_before:  # flips change which half-edges leave their vertices
                 update_outgoing(he_src, he_prev, he_twin, log_edge[n_before:n_logged],
-                                vert_he)
+                                vert_start, vert_out)
             if bad >= 0:
                 return k, BAD_CELL, bad, n_logged
-        forces_parallel(he_cell, he_prev, he_twin, edges, edge_vec, edge_inv, area, perimeter,
-                        q_active, params, vert_he, area_stress, tension, pull, forces)
+        forces_parallel(he_cell, he_twin, edges, edge_vec, edge_inv, area, perimeter, q_active,
+                        params, vert_start, vert_out, area_stress, tension, pull, forces)
         euler_parallel(positions, forces, dt_over_gamma, strain_step)
         if strain_step != 0.0:
             box[2] += strain_step

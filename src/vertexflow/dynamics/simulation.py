@@ -79,9 +79,9 @@ class Simulation:
         Restored T1 history of a resumed run.
     threads : int
         Threads of a tissue of at least ``PARALLEL_MIN_CELLS`` cells (0: all of numba's);
-        smaller tissues always step on one.  The trajectory of a large tissue is the same
-        bit for bit for any number of threads (:mod:`vertexflow._kernels.parallel`), and
-        differs from the one-thread kernel of small tissues by round-off only.
+        smaller tissues always step on one.  The trajectory is the same bit for bit for any
+        number of threads: the kernel of several threads
+        (:mod:`vertexflow._kernels.parallel`) makes the one-thread kernel's arithmetic.
 
     Defaults are those of :mod:`vertexflow.defaults`.
     """
@@ -125,8 +125,7 @@ class Simulation:
         self.t1_window = require_number("t1_window", t1_window, minimum=0, strict=True)
         self.z_threshold = require_number("z_threshold", z_threshold, minimum=0, strict=True)
         self.threads = check_threads(threads)
-        self._advance = (parallel.advance_parallel
-                         if tissue.n_cells >= defaults.PARALLEL_MIN_CELLS else integrate.advance)
+        self._one_thread = integrate.advance  # advance_vectorized once a run switches
         tissue.validate()
         self.tissue = tissue
         self.model = model
@@ -232,11 +231,10 @@ class Simulation:
         pending = []  # flips since the last record, written with the next one
         threads_before = numba.get_num_threads()
         numba.set_num_threads(self.threads or numba.config.NUMBA_NUM_THREADS)
-        parallel_args = ((numba.get_num_threads() > 1,)
-                         if self._advance is parallel.advance_parallel else ())
+        advance = self._kernel()
         # the one-thread kernel with vectorized T1 trials, compiled on another core while the
         # run steps and taken at a record once ready (vertexflow.dynamics.background)
-        vectorize = (self._advance is integrate.advance
+        vectorize = (advance is integrate.advance
                      and t.n_cells >= defaults.VECTORIZED_TRIALS_MIN_CELLS
                      and trials_in_place.py_func(self._t1_code, self.model.shape_code))
         ask_at_record = False
@@ -258,13 +256,13 @@ class Simulation:
                         stop - self.step, self._t1_code, self.t1_threshold, self.t1_new_length,
                         g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge,
                         g.q_active, g.centre, self._log_edge, self._log_cells, self._log_xy,
-                        self._log_step, 0, self.step, *parallel_args)
+                        self._log_step, 0, self.step)
                 if ask_at_record:  # after a record that followed steps of this run
                     ask_at_record = False
                     if background.ready(integrate.advance_vectorized, args):
-                        self._advance = integrate.advance_vectorized
+                        advance = self._one_thread = integrate.advance_vectorized
                         vectorize = False  # switched: stop asking
-                done, status, cell, n_logged = self._advance(*args)
+                done, status, cell, n_logged = advance(*args)
                 failed_at = self.step + done
                 self.step += done
                 if strain_step:
@@ -290,6 +288,14 @@ class Simulation:
             numba.set_num_threads(threads_before)
             bar.close()
         return last
+
+    def _kernel(self):
+        """The time step for numba's current thread count: the threaded kernel for a tissue
+        of at least ``PARALLEL_MIN_CELLS`` cells on more than one thread, else the
+        one-thread kernel.  Both make the same arithmetic, so the choice changes no bit."""
+        if self.tissue.n_cells >= defaults.PARALLEL_MIN_CELLS and numba.get_num_threads() > 1:
+            return parallel.advance_parallel
+        return self._one_thread
 
     def _renumber(self) -> None:
         """Keep a large tissue's memory order coherent (see ``Tissue.renumber``): at the
