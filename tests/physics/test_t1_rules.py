@@ -203,3 +203,41 @@ def test_sweep_leaves_the_geometry_of_the_final_mesh(rule, shape_tensor):
     full = model.geometry(tissue)
     for name in ("edge_vec", "edge_len", "edge_inv", "area", "perimeter", "q_edge", "q_active"):
         np.testing.assert_array_equal(getattr(geom, name), getattr(full, name), err_msg=name)
+
+
+@pytest.mark.parametrize("rule", sorted(T1_RULES))
+def test_the_in_place_sweep_makes_the_general_sweeps_flips_and_refuses_flip_trials(rule):
+    """t1_sweep_in_place (the default kernels' sweep, which compiles no trial flips) makes
+    the flips of t1_sweep bit for bit wherever it applies, refuses the runs that test flips
+    by making them, and a run of such a rule takes the kernel with the general sweep."""
+    from vertexflow._kernels import integrate
+    from vertexflow._kernels.t1 import NO_DECISIONS, t1_sweep, t1_sweep_in_place
+
+    def sweep(kernel, shape_tensor):
+        model = vf.VertexModel(beta=0.3, shape_tensor=shape_tensor)
+        tissue = vf.voronoi(80, seed=6)
+        geom = model.geometry(tissue)
+        log = (np.zeros(500, np.int64), np.zeros((500, 4), np.int64), np.zeros((500, 2)),
+               np.zeros(500, np.int64))
+        n, bad = kernel(tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_cell,
+                        tissue.he_next, tissue.he_prev, tissue.he_twin, tissue.cell_he,
+                        tissue.edges, np.zeros(tissue.n_half_edges, np.int8),
+                        tissue.box.vector, T1_RULES[rule], 0.15, 0.2, model.vector,
+                        model.shape_code, geom.edge_vec, geom.edge_len, geom.edge_inv,
+                        geom.area, geom.perimeter, geom.q_edge, geom.q_active, *log, 0, 0,
+                        NO_DECISIONS, NO_DECISIONS)
+        return n, tissue.positions, tissue.halfedge_table(), log[1][:n]
+
+    general = sweep(t1_sweep, "edge")
+    assert general[0] > 3, "too few flips: the test checks little"
+    for a, b in zip(general, sweep(t1_sweep_in_place, "edge")):
+        assert np.array_equal(a, b)
+    sim = vf.Simulation(vf.voronoi(80, seed=6), vf.VertexModel(shape_tensor="area_inertia"),
+                        t1_rule=rule)
+    if rule in ("lengthening", "energy"):
+        with pytest.raises(ValueError, match="cannot test flips by making them"):
+            sweep(t1_sweep_in_place, "area_inertia")
+        assert sim._kernel() is integrate.advance_flip_trials
+    else:
+        sweep(t1_sweep_in_place, "area_inertia")
+        assert sim._kernel() is integrate.advance

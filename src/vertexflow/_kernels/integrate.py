@@ -15,8 +15,9 @@ One step from step s to s + 1 (docs/model.md, "Dynamics", ``gamma dr_i/dt = F_i`
 the flip log is half full so that Python can drain it.  :func:`advance_vectorized` is the
 same step with the trials of the lengthening and energy rules decided a chunk at a time
 before each sweep; a run switches to it once it is compiled
-(:mod:`vertexflow.dynamics.background`).  Both release the GIL, so that a kernel can
-compile on another thread while a run steps.
+(:mod:`vertexflow.dynamics.background`).  :func:`advance_flip_trials` is the step of the
+runs whose rule tests a flip by making and undoing it (an inertia shape tensor).  All
+release the GIL, so that a kernel can compile on another thread while a run steps.
 """
 
 from __future__ import annotations
@@ -26,21 +27,24 @@ from numba import njit
 
 from .forces import distribute_forces, model_cell_coefficients
 from .geometry import geometry_kernel
-from .t1 import t1_sweep, trial_decisions, trials_in_place
+from .t1 import t1_sweep, t1_sweep_in_place, trial_decisions, trials_in_place
 
 
 #: Status codes returned by :func:`advance`.
 OK, BAD_CELL, LOG_FULL = 0, 1, 2
 
 
-def _advance_kernel(vectorized_trials: bool):
-    """The kernel :func:`advance`, or with ``vectorized_trials`` :func:`advance_vectorized`:
-    the same steps, the trials of every T1 sweep decided by the sweep one by one, or
-    beforehand, a chunk of candidates at a time in a vectorized loop
-    (:func:`~vertexflow._kernels.t1.trial_decisions`): the same flips bit for bit.
-    ``vectorized_trials`` is a constant of the compiled kernel, so that :func:`advance`
-    does not compile that loop, which takes seconds (see
-    :mod:`vertexflow.dynamics.background`)."""
+def _advance_kernel(vectorized_trials: bool, flip_trials: bool):
+    """The kernel :func:`advance`, with ``vectorized_trials`` :func:`advance_vectorized`,
+    with ``flip_trials`` :func:`advance_flip_trials`: the same steps, the trials of every T1
+    sweep decided by the sweep one by one, or beforehand, a chunk of candidates at a time
+    in a vectorized loop (:func:`~vertexflow._kernels.t1.trial_decisions`): the same flips
+    bit for bit.  Without ``flip_trials`` the sweep is
+    :data:`~vertexflow._kernels.t1.t1_sweep_in_place`, which serves every run but those
+    that test flips by making them (:func:`~vertexflow._kernels.t1.trials_by_flipping`).
+    Both flags are constants of the compiled kernel, so that :func:`advance`, the kernel
+    of a default run, compiles neither the vectorized loop (seconds, see
+    :mod:`vertexflow.dynamics.background`) nor the trial flips (about 1 s)."""
 
     @njit(cache=True, error_model="numpy", nogil=True)
     def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
@@ -83,12 +87,25 @@ def _advance_kernel(vectorized_trials: bool):
                         trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible,
                                         t1_rule, t1_threshold, t1_new_length, params, edge_vec,
                                         edge_len, edge_inv, area, perimeter, q_edge, decisions)
-                n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev,
-                                         he_twin, cell_he, edges, eligible, box, t1_rule,
-                                         t1_threshold, t1_new_length, params, shape_code,
-                                         edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
-                                         q_active, log_edge, log_cells, log_xy, log_step,
-                                         n_logged, first_step + k, decisions, touched)
+                # a constant picks the sweep (the closure holds no kernel: numba keys its
+                # cache on a pickle of the closure, which would differ from run to run)
+                if flip_trials:
+                    n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next,
+                                             he_prev, he_twin, cell_he, edges, eligible, box,
+                                             t1_rule, t1_threshold, t1_new_length, params,
+                                             shape_code, edge_vec, edge_len, edge_inv, area,
+                                             perimeter, q_edge, q_active, log_edge, log_cells,
+                                             log_xy, log_step, n_logged, first_step + k,
+                                             decisions, touched)
+                else:
+                    n_logged, bad = t1_sweep_in_place(positions, he_src, he_tgt, he_cell,
+                                                      he_next, he_prev, he_twin, cell_he, edges,
+                                                      eligible, box, t1_rule, t1_threshold,
+                                                      t1_new_length, params, shape_code,
+                                                      edge_vec, edge_len, edge_inv, area,
+                                                      perimeter, q_edge, q_active, log_edge,
+                                                      log_cells, log_xy, log_step, n_logged,
+                                                      first_step + k, decisions, touched)
                 if bad >= 0:
                     return k, BAD_CELL, bad, n_logged
             model_cell_coefficients(area, perimeter, q_active, params, area_stress, tension)
@@ -108,9 +125,13 @@ def _advance_kernel(vectorized_trials: bool):
     return advance
 
 
-#: The time step of small tissues.
-advance = _advance_kernel(False)
+#: The one-thread time step.
+advance = _advance_kernel(False, False)
 
 #: :func:`advance` with the T1 trials decided a chunk at a time in a vectorized loop:
 #: 15 % faster in the rhombile and fluid regimes at N = 1000, but seconds to compile.
-advance_vectorized = _advance_kernel(True)
+advance_vectorized = _advance_kernel(True, False)
+
+#: :func:`advance` for the runs that test flips by making them (the lengthening and
+#: energy rules with an inertia shape tensor, :func:`~vertexflow._kernels.t1.trials_by_flipping`).
+advance_flip_trials = _advance_kernel(False, True)

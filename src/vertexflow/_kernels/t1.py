@@ -729,142 +729,175 @@ def trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, t
                   decisions, np.int64(0), edges.shape[0])
 
 
-@njit(cache=True, error_model="numpy")
-def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
-             eligible, box, rule, threshold, new_length, params, shape_code,
-             edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
-             log_edge, log_cells, log_xy, log_step, n_logged, step, decisions, touched):
-    """Apply the T1 ``rule`` (a code of :data:`T1_RULES`) to every eligible edge shorter
-    than ``threshold``; append each flip made to the log, with the time step ``step``.
+@_scalar
+def trials_by_flipping(rule, shape_code):
+    """Whether the T1 ``rule`` tests a flip by making it, measuring and undoing it: the
+    lengthening and energy rules with an inertia shape tensor (codes 1 and 2), the only
+    runs that need :data:`t1_sweep` rather than :data:`t1_sweep_in_place`; call
+    ``trials_by_flipping.py_func`` from Python."""
+    return (rule == LENGTHENING or rule == ENERGY) and shape_code != 0
 
-    ``edges`` lists one half-edge per edge (``Tissue.edges``).  ``eligible`` (int8, one
-    per half-edge) memoises :func:`can_flip` across sweeps (``UNKNOWN``, ``ELIGIBLE``,
-    ``INELIGIBLE``): it depends on the topology only, so a collapsed edge tested at every
-    step walks its cells once; every flip made forgets the edges of its four cells
-    (:func:`_forget_eligibility`).  Pass zeros for a mesh the memo has not seen.
 
-    ``edge_vec``, ``edge_len`` and the other geometry arrays hold the geometry at the
-    start of the sweep; the geometry around every flip (and every tried and undone flip)
-    is brought up to date at once, so that the arrays describe the mesh at the end of the
-    sweep and later candidates see the moved vertices.  ``params`` and ``shape_code`` are
-    the model's (forces and energy of the rules that test a flip).  The log arrays are
-    filled from index ``n_logged`` while there is room.  Returns ``(n_logged, bad)``: the new number of logged flips and
-    a cell left inverted by a flip of an unconditional rule (or -1).
+def _t1_sweep_kernel(flip_trials: bool):
+    """The kernel :data:`t1_sweep`, or without ``flip_trials`` :data:`t1_sweep_in_place`,
+    which cannot make and undo a trial flip (the rules of :func:`trials_by_flipping`) and
+    so compiles none of that code: about 1 s less of every cold start, whose default run
+    (the lengthening rule, the edge tensor) decides its trials in place.
+    ``flip_trials`` is a constant of the compiled kernel."""
 
-    ``decisions`` (int8, one per entry of ``edges``, or empty for none) holds the
-    in-place trial of every candidate evaluated before the sweep on its starting state
-    (``KEEP``, ``REJECT``, ``UNDECIDED`` or ``NOT_CANDIDATE``; :func:`trial_decisions`,
-    which decides them a chunk at a time in a vectorized loop, three to four times faster
-    than the sweep's one-by-one trials; the threaded time step of large tissues does so
-    before every sweep).
-    It is used for a candidate none of whose four cells a flip of this sweep has changed
-    (``touched``, int8 per cell, all zero on entry and on return): every input of the
-    trial (the five edge vectors at h, the four cells, the links of h) belongs to those
-    cells, so the decision is the one the sweep would compute, and the sweep is the same
-    bit for bit with or without them.  Until the sweep's first flip, every edge without a
-    decision to keep is passed over at once (the mesh is the one decided on), which
-    makes the serial sweep of a large tissue little more than a scan of ``decisions``.
-    """
-    capacity = log_edge.shape[0]
-    local = np.empty(N_LOCAL, dtype=np.int64)
-    cells = np.empty(4, dtype=np.int64)
-    saved_he = np.empty((N_LOCAL, 5), dtype=np.int64)
-    saved_cell = np.empty(4, dtype=np.int64)
-    saved_pos = np.empty((2, 2))
-    saved_geo = np.empty((N_LOCAL + 4, 6))
-    model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
-    thr2 = threshold * threshold
-    inv_length = 1.0 / new_length
-    bad = -1
-    n_start = n_logged
-    precomputed = decisions.shape[0] > 0
-    in_place = trials_in_place(rule, shape_code)
-    for k in range(edges.shape[0]):
-        if n_logged >= capacity:
-            break
-        if precomputed and n_logged == n_start and (decisions[k] == REJECT
-                                                    or decisions[k] == NOT_CANDIDATE):
-            continue  # no flip yet: the mesh is the one decided on
-        h = edges[k]
-        if edge_len[h] >= threshold:
-            continue
-        # edge_vec is current (refreshed around every flip) and equals the minimum image
-        # of r[tgt] - r[src] bit for bit, also for a twin (IEEE negation is exact)
-        dx = edge_vec[h, 0]
-        dy = edge_vec[h, 1]
-        length2 = dx * dx + dy * dy
-        if length2 >= thr2:
-            continue
-        if eligible[h] == UNKNOWN:
-            ok = can_flip(he_cell, he_next, he_prev, he_twin, h)
-            eligible[h] = ELIGIBLE if ok else INELIGIBLE
-        if eligible[h] == INELIGIBLE:
-            continue
-        c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
-        cells[0] = c1
-        cells[1] = c2
-        cells[2] = c3
-        cells[3] = c4
-        tested = rule == LENGTHENING or rule == ENERGY
-        length = new_length
-        if rule == DOUBLE:
-            length = 2.0 * np.sqrt(length2)
-        if tested and in_place:  # the edge tensor: decide without touching the mesh
-            if precomputed and decisions[k] >= 0 and not (
-                    touched[c1] or touched[c2] or touched[c3] or touched[c4]):
-                keep = decisions[k] == KEEP
-            else:
-                keep = _keeps_flip(rule, length, inv_length, model,
-                                   _trial_loads(he_next, he_prev, he_twin, h, edge_vec, edge_len,
-                                                edge_inv, area, perimeter, q_edge, c1, c2, c3,
-                                                c4))
-            if not keep:
+    @njit(cache=True, error_model="numpy")
+    def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
+                 eligible, box, rule, threshold, new_length, params, shape_code,
+                 edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
+                 log_edge, log_cells, log_xy, log_step, n_logged, step, decisions, touched):
+        """Apply the T1 ``rule`` (a code of :data:`T1_RULES`) to every eligible edge shorter
+        than ``threshold``; append each flip made to the log, with the time step ``step``.
+
+        ``edges`` lists one half-edge per edge (``Tissue.edges``).  ``eligible`` (int8, one
+        per half-edge) memoises :func:`can_flip` across sweeps (``UNKNOWN``, ``ELIGIBLE``,
+        ``INELIGIBLE``): it depends on the topology only, so a collapsed edge tested at every
+        step walks its cells once; every flip made forgets the edges of its four cells
+        (:func:`_forget_eligibility`).  Pass zeros for a mesh the memo has not seen.
+
+        ``edge_vec``, ``edge_len`` and the other geometry arrays hold the geometry at the
+        start of the sweep; the geometry around every flip (and every tried and undone flip)
+        is brought up to date at once, so that the arrays describe the mesh at the end of the
+        sweep and later candidates see the moved vertices.  ``params`` and ``shape_code`` are
+        the model's (forces and energy of the rules that test a flip).  The log arrays are
+        filled from index ``n_logged`` while there is room.  Returns ``(n_logged, bad)``: the new number of logged flips and
+        a cell left inverted by a flip of an unconditional rule (or -1).
+
+        ``decisions`` (int8, one per entry of ``edges``, or empty for none) holds the
+        in-place trial of every candidate evaluated before the sweep on its starting state
+        (``KEEP``, ``REJECT``, ``UNDECIDED`` or ``NOT_CANDIDATE``; :func:`trial_decisions`,
+        which decides them a chunk at a time in a vectorized loop, three to four times faster
+        than the sweep's one-by-one trials; the threaded time step of large tissues does so
+        before every sweep).
+        It is used for a candidate none of whose four cells a flip of this sweep has changed
+        (``touched``, int8 per cell, all zero on entry and on return): every input of the
+        trial (the five edge vectors at h, the four cells, the links of h) belongs to those
+        cells, so the decision is the one the sweep would compute, and the sweep is the same
+        bit for bit with or without them.  Until the sweep's first flip, every edge without a
+        decision to keep is passed over at once (the mesh is the one decided on), which
+        makes the serial sweep of a large tissue little more than a scan of ``decisions``.
+        """
+        if not flip_trials and trials_by_flipping(rule, shape_code):
+            raise ValueError("t1_sweep_in_place cannot test flips by making them; use t1_sweep")
+        capacity = log_edge.shape[0]
+        local = np.empty(N_LOCAL, dtype=np.int64)
+        cells = np.empty(4, dtype=np.int64)
+        saved_he = np.empty((N_LOCAL, 5), dtype=np.int64)
+        saved_cell = np.empty(4, dtype=np.int64)
+        saved_pos = np.empty((2, 2))
+        saved_geo = np.empty((N_LOCAL + 4, 6))
+        model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
+        thr2 = threshold * threshold
+        inv_length = 1.0 / new_length
+        bad = -1
+        n_start = n_logged
+        precomputed = decisions.shape[0] > 0
+        in_place = trials_in_place(rule, shape_code)
+        for k in range(edges.shape[0]):
+            if n_logged >= capacity:
+                break
+            if precomputed and n_logged == n_start and (decisions[k] == REJECT
+                                                        or decisions[k] == NOT_CANDIDATE):
+                continue  # no flip yet: the mesh is the one decided on
+            h = edges[k]
+            if edge_len[h] >= threshold:
                 continue
-            tested = False  # decided: make the flip
-        _local_half_edges(he_next, he_prev, he_twin, h, local)
-        e_before = 0.0
-        if tested:
-            _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local, cells,
-                  edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, saved_he,
-                  saved_cell, saved_pos, saved_geo)
-            e_before = _local_energy(area, perimeter, model, cells)
-        mx, my = flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
-                           cell_he, box, edge_vec, edge_len, edge_inv, h, length)
-        flip_bad = _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box,
-                                 shape_code, local, cells, edge_vec, edge_len, edge_inv, area,
-                                 perimeter, q_edge, q_active)
-        if tested:
-            keep = flip_bad < 0
-            if keep and rule == LENGTHENING:
-                fax, fay = _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area,
-                                         perimeter, q_active, model, h)
-                fbx, fby = _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv, area,
-                                         perimeter, q_active, model, he_twin[h])
-                keep = (fbx - fax) * edge_vec[h, 0] + (fby - fay) * edge_vec[h, 1] > 0.0
-            elif keep:
-                keep = _local_energy(area, perimeter, model, cells) < e_before
-            if not keep:
-                _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local,
-                         cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
-                         saved_he, saved_cell, saved_pos, saved_geo)
+            # edge_vec is current (refreshed around every flip) and equals the minimum image
+            # of r[tgt] - r[src] bit for bit, also for a twin (IEEE negation is exact)
+            dx = edge_vec[h, 0]
+            dy = edge_vec[h, 1]
+            length2 = dx * dx + dy * dy
+            if length2 >= thr2:
                 continue
-        elif flip_bad >= 0 and bad < 0:
-            bad = flip_bad
-        _forget_eligibility(he_next, he_twin, cell_he, cells, eligible)
-        log_edge[n_logged] = h
-        log_cells[n_logged, 0] = c1
-        log_cells[n_logged, 1] = c2
-        log_cells[n_logged, 2] = c3
-        log_cells[n_logged, 3] = c4
-        log_xy[n_logged, 0] = mx
-        log_xy[n_logged, 1] = my
-        log_step[n_logged] = step
-        n_logged += 1
+            if eligible[h] == UNKNOWN:
+                ok = can_flip(he_cell, he_next, he_prev, he_twin, h)
+                eligible[h] = ELIGIBLE if ok else INELIGIBLE
+            if eligible[h] == INELIGIBLE:
+                continue
+            c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
+            cells[0] = c1
+            cells[1] = c2
+            cells[2] = c3
+            cells[3] = c4
+            tested = rule == LENGTHENING or rule == ENERGY
+            length = new_length
+            if rule == DOUBLE:
+                length = 2.0 * np.sqrt(length2)
+            if tested and in_place:  # the edge tensor: decide without touching the mesh
+                if precomputed and decisions[k] >= 0 and not (
+                        touched[c1] or touched[c2] or touched[c3] or touched[c4]):
+                    keep = decisions[k] == KEEP
+                else:
+                    keep = _keeps_flip(rule, length, inv_length, model,
+                                       _trial_loads(he_next, he_prev, he_twin, h, edge_vec, edge_len,
+                                                    edge_inv, area, perimeter, q_edge, c1, c2, c3,
+                                                    c4))
+                if not keep:
+                    continue
+                tested = False  # decided: make the flip
+            _local_half_edges(he_next, he_prev, he_twin, h, local)
+            e_before = 0.0
+            if flip_trials:  # a constant: t1_sweep_in_place compiles none of this
+                if tested:
+                    _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local,
+                          cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
+                          q_active, saved_he, saved_cell, saved_pos, saved_geo)
+                    e_before = _local_energy(area, perimeter, model, cells)
+            mx, my = flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
+                               cell_he, box, edge_vec, edge_len, edge_inv, h, length)
+            flip_bad = _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box,
+                                     shape_code, local, cells, edge_vec, edge_len, edge_inv, area,
+                                     perimeter, q_edge, q_active)
+            undone = False
+            if flip_trials:
+                if tested:
+                    keep = flip_bad < 0
+                    if keep and rule == LENGTHENING:
+                        fax, fay = _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv,
+                                                 area, perimeter, q_active, model, h)
+                        fbx, fby = _vertex_force(he_cell, he_prev, he_twin, edge_vec, edge_inv,
+                                                 area, perimeter, q_active, model, he_twin[h])
+                        keep = (fbx - fax) * edge_vec[h, 0] + (fby - fay) * edge_vec[h, 1] > 0.0
+                    elif keep:
+                        keep = _local_energy(area, perimeter, model, cells) < e_before
+                    if not keep:
+                        _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he,
+                                 local, cells, edge_vec, edge_len, edge_inv, area, perimeter,
+                                 q_edge, q_active, saved_he, saved_cell, saved_pos, saved_geo)
+                        undone = True
+            if undone:
+                continue
+            if not tested and flip_bad >= 0 and bad < 0:
+                bad = flip_bad
+            _forget_eligibility(he_next, he_twin, cell_he, cells, eligible)
+            log_edge[n_logged] = h
+            log_cells[n_logged, 0] = c1
+            log_cells[n_logged, 1] = c2
+            log_cells[n_logged, 2] = c3
+            log_cells[n_logged, 3] = c4
+            log_xy[n_logged, 0] = mx
+            log_xy[n_logged, 1] = my
+            log_step[n_logged] = step
+            n_logged += 1
+            if precomputed:
+                for i in range(4):
+                    touched[cells[i]] = 1
         if precomputed:
-            for i in range(4):
-                touched[cells[i]] = 1
-    if precomputed:
-        for j in range(n_start, n_logged):
-            for i in range(4):
-                touched[log_cells[j, i]] = 0
-    return n_logged, bad
+            for j in range(n_start, n_logged):
+                for i in range(4):
+                    touched[log_cells[j, i]] = 0
+        return n_logged, bad
+
+    return t1_sweep
+
+
+#: The T1 sweep of every rule and shape tensor.
+t1_sweep = _t1_sweep_kernel(True)
+
+#: :data:`t1_sweep` for every run but those of :func:`trials_by_flipping` (it raises
+#: ValueError for them): the sweep of the one-thread time step's default kernels.
+t1_sweep_in_place = _t1_sweep_kernel(False)
