@@ -9,7 +9,7 @@ import reference as ref
 
 import vertexflow as vf
 from vertexflow import defaults
-from vertexflow._kernels import integrate, parallel
+from vertexflow._kernels import forces, integrate, parallel
 
 TWO_THREADS = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2,
                                  reason="numba has a single thread")
@@ -31,10 +31,14 @@ def _outgoing(tissue):
 def _gathered_forces(tissue, model):
     g = vf.compute_geometry(tissue, model.shape_tensor)
     area_stress, tension = np.empty((tissue.n_cells, 3)), np.empty(tissue.n_cells)
+    forces.model_cell_coefficients(g.area, g.perimeter, g.q_active, model.vector, area_stress, tension)
     out, pull = np.empty((tissue.n_verts, 2)), np.empty((tissue.n_half_edges, 2))
+    moved = tissue.positions.copy()
+    dt = 0.01
     parallel.forces_parallel(tissue.he_cell, tissue.he_twin, tissue.edges, g.edge_vec,
-                             g.edge_inv, g.area, g.perimeter, g.q_active, model.vector,
-                             *_outgoing(tissue), area_stress, tension, pull, out)
+                             g.edge_inv, *_outgoing(tissue), area_stress, tension, pull, out,
+                             moved, dt, 0.0)
+    assert np.array_equal(moved, tissue.positions + dt * out)  # the Euler step, same bits
     return out
 
 

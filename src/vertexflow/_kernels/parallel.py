@@ -50,9 +50,12 @@ _cell_coefficients = njit(cache=True, inline="always",
 @njit(cache=True, parallel=True, error_model="numpy")
 def geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges, box,
                       shape_code, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
-                      q_active, centre, short):
-    """:func:`~vertexflow._kernels.geometry.geometry_kernel` without centres, on threads.
-    Returns ``(bad, n_short)``."""
+                      q_active, centre, short, params, area_stress, tension):
+    """:func:`~vertexflow._kernels.geometry.geometry_kernel` without centres, on threads,
+    and the per-cell stress coefficients of
+    :func:`~vertexflow._kernels.forces.model_cell_coefficients` in the same pass over the
+    cells (the T1 sweep's flips change those of their cells, which the time step then
+    recomputes).  Returns ``(bad, n_short)``."""
     n_short = 0
     for k in prange(edges.shape[0]):
         if _update_edge(positions, he_src, he_tgt, he_twin, uint64(edges[k]), box, edge_vec,
@@ -60,18 +63,17 @@ def geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edge
             n_short += 1
     n_cells = cell_he.shape[0]
     bad = n_cells
-    for c in prange(n_cells):
+    for c in prange(n_cells):  # one pass: each parallel loop costs a fork and a join
         if not _edge_shape_inline(he_next, cell_he, edge_vec, edge_len, edge_inv, area,
                                   perimeter, q_edge, uint64(c)):
             bad = min(bad, c)
-    if shape_code == 0:
-        for c in prange(n_cells):
+        if shape_code == 0:
             q_active[c, 0] = q_edge[c, 0]
             q_active[c, 1] = q_edge[c, 1]
-    else:
-        for c in prange(n_cells):
+        else:
             q_active[c, 0], q_active[c, 1] = _inertia_q(edge_vec, he_next, uint64(cell_he[c]),
                                                         shape_code, area[c])
+        _cell_coefficients(area, perimeter, q_active, params, area_stress, tension, c)
     return (bad if bad < n_cells else -1), n_short
 
 
@@ -132,11 +134,13 @@ def update_outgoing(he_src, he_prev, he_twin, flipped, vert_start, vert_out):
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def forces_parallel(he_cell, he_twin, edges, edge_vec, edge_inv, area, perimeter, q_active,
-                    params, vert_start, vert_out, area_stress, tension, pull, forces):
-    """Per-cell coefficients, the force of every edge on its two ends, then the force on
-    every vertex gathered from its edges: the forces of
-    :func:`~vertexflow._kernels.forces.distribute_forces` bit for bit.
+def forces_parallel(he_cell, he_twin, edges, edge_vec, edge_inv, vert_start, vert_out,
+                    area_stress, tension, pull, forces, positions, dt_over_gamma, strain_step):
+    """From the per-cell stress coefficients (``area_stress``, ``tension``), the force of
+    every edge on its two ends, then the force on every vertex gathered from its edges
+    (the forces of :func:`~vertexflow._kernels.forces.distribute_forces` bit for bit) and
+    the vertex moved by them: ``r += (dt/gamma) F``, then the affine shear
+    ``x += strain_step * y`` (in the gather's loop, to save a fork and join of the threads).
 
     ``pull`` (H, 2) is a work array: ``pull[g]`` is the force of the edge of g on the
     source of g, evaluated as the scatter does (on the edge's half-edge in ``edges``, by
@@ -144,8 +148,6 @@ def forces_parallel(he_cell, he_twin, edges, edge_vec, edge_inv, area, perimeter
     every vertex sums them from zero in the scatter's order, that of
     ``vert_start, vert_out`` (:func:`outgoing_half_edges`).
     """
-    for c in prange(area.shape[0]):
-        _cell_coefficients(area, perimeter, q_active, params, area_stress, tension, c)
     for k in prange(edges.shape[0]):
         h = uint64(edges[k])
         t = uint64(he_twin[h])
@@ -180,6 +182,10 @@ def forces_parallel(he_cell, he_twin, edges, edge_vec, edge_inv, area, perimeter
             fy += pull[g, 1]
         forces[i, 0] = fx
         forces[i, 1] = fy
+        positions[i, 0] += dt_over_gamma * fx
+        positions[i, 1] += dt_over_gamma * fy
+        if strain_step != 0.0:
+            positions[i, 0] += strain_step * positions[i, 1]
 
 
 #: Entries of ``edges`` per block of :func:`trial_decisions_parallel` (a few hundred
@@ -200,16 +206,6 @@ def trial_decisions_parallel(he_cell, he_next, he_prev, he_twin, edges, eligible
         _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, threshold,
                       new_length, params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
                       decisions, b * TRIAL_BLOCK, min((b + 1) * TRIAL_BLOCK, edges.shape[0]))
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def euler_parallel(positions, forces, dt_over_gamma, strain_step):
-    """``r += (dt/gamma) F``, then the affine shear ``x += strain_step * y``."""
-    for i in prange(positions.shape[0]):
-        positions[i, 0] += dt_over_gamma * forces[i, 0]
-        positions[i, 1] += dt_over_gamma * forces[i, 1]
-        if strain_step != 0.0:
-            positions[i, 0] += strain_step * positions[i, 1]
 
 
 @njit(cache=True, error_model="numpy")
@@ -237,7 +233,8 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
     for k in range(n_steps):
         bad, n_short = geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he,
                                          edges, box, shape_code, edge_vec, edge_len, edge_inv,
-                                         area, perimeter, q_edge, q_active, centre, t1_threshold)
+                                         area, perimeter, q_edge, q_active, centre, t1_threshold,
+                                         params, area_stress, tension)
         if bad >= 0:
             return k, BAD_CELL, bad, n_logged
         if n_short > 0:
@@ -257,11 +254,14 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
             if n_logged > n_before:  # flips change which half-edges leave their vertices
                 update_outgoing(he_src, he_prev, he_twin, log_edge[n_before:n_logged],
                                 vert_start, vert_out)
+                for j in range(n_before, n_logged):  # and the shapes of their four cells
+                    for i in range(4):
+                        _cell_coefficients(area, perimeter, q_active, params, area_stress,
+                                           tension, log_cells[j, i])
             if bad >= 0:
                 return k, BAD_CELL, bad, n_logged
-        forces_parallel(he_cell, he_twin, edges, edge_vec, edge_inv, area, perimeter, q_active,
-                        params, vert_start, vert_out, area_stress, tension, pull, forces)
-        euler_parallel(positions, forces, dt_over_gamma, strain_step)
+        forces_parallel(he_cell, he_twin, edges, edge_vec, edge_inv, vert_start, vert_out,
+                        area_stress, tension, pull, forces, positions, dt_over_gamma, strain_step)
         if strain_step != 0.0:
             box[2] += strain_step
         if 2 * n_logged >= capacity:
