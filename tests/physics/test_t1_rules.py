@@ -178,26 +178,34 @@ def test_rhombile_crystal_is_exact():
     assert vf.psi6(crystal) == pytest.approx(1.0)
 
 
+def _sweep(kernel, tissue, model, rule, edges, new_length):
+    """One T1 sweep of ``kernel`` over ``edges`` (threshold 0.15) with a fresh geometry and
+    memo; returns ``(n_flips, geometry, logged cells)``."""
+    from vertexflow._kernels.t1 import NO_DECISIONS
+
+    geom = model.geometry(tissue)
+    log = (np.zeros(500, np.int64), np.zeros((500, 4), np.int64), np.zeros((500, 2)),
+           np.zeros(500, np.int64))
+    n, _ = kernel(tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_cell,
+                  tissue.he_next, tissue.he_prev, tissue.he_twin, tissue.cell_he, edges,
+                  np.zeros(tissue.n_half_edges, np.int8), tissue.box.vector, T1_RULES[rule],
+                  0.15, new_length, model.vector, model.shape_code, geom.edge_vec,
+                  geom.edge_len, geom.edge_inv, geom.area, geom.perimeter, geom.q_edge,
+                  geom.q_active, *log, 0, 0, NO_DECISIONS, NO_DECISIONS)
+    return n, geom, log[1][:n]
+
+
 @pytest.mark.parametrize("shape_tensor", ["edge", "vertex_inertia"])
 @pytest.mark.parametrize("rule", sorted(T1_RULES))
 def test_sweep_leaves_the_geometry_of_the_final_mesh(rule, shape_tensor):
     """The sweep updates the geometry locally after every flip and every undone trial;
     the result equals a full recomputation on the final mesh (the vertex-inertia tensor
     covers the second cell walk)."""
-    from vertexflow._kernels.t1 import NO_DECISIONS, t1_sweep
+    from vertexflow._kernels.t1 import t1_sweep
 
     model = vf.VertexModel(beta=0.3, shape_tensor=shape_tensor)
     tissue = vf.voronoi(80, seed=6)
-    geom = model.geometry(tissue)
-    log = (np.zeros(500, np.int64), np.zeros((500, 4), np.int64), np.zeros((500, 2)),
-           np.zeros(500, np.int64))
-    n, bad = t1_sweep(tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_cell,
-                      tissue.he_next, tissue.he_prev, tissue.he_twin, tissue.cell_he,
-                      tissue.edges[::4].copy(), np.zeros(tissue.n_half_edges, np.int8),
-                      tissue.box.vector, T1_RULES[rule], 0.15, 0.015,
-                      model.vector, model.shape_code, geom.edge_vec, geom.edge_len,
-                      geom.edge_inv, geom.area, geom.perimeter, geom.q_edge, geom.q_active,
-                      *log, 0, 0, NO_DECISIONS, NO_DECISIONS)
+    n, geom, _ = _sweep(t1_sweep, tissue, model, rule, tissue.edges[::4].copy(), 0.015)
     assert n > 0
     tissue.validate()
     full = model.geometry(tissue)
@@ -211,22 +219,13 @@ def test_the_in_place_sweep_makes_the_general_sweeps_flips_and_refuses_flip_tria
     the flips of t1_sweep bit for bit wherever it applies, refuses the runs that test flips
     by making them, and a run of such a rule takes the kernel with the general sweep."""
     from vertexflow._kernels import integrate
-    from vertexflow._kernels.t1 import NO_DECISIONS, t1_sweep, t1_sweep_in_place
+    from vertexflow._kernels.t1 import t1_sweep, t1_sweep_in_place
 
     def sweep(kernel, shape_tensor):
-        model = vf.VertexModel(beta=0.3, shape_tensor=shape_tensor)
         tissue = vf.voronoi(80, seed=6)
-        geom = model.geometry(tissue)
-        log = (np.zeros(500, np.int64), np.zeros((500, 4), np.int64), np.zeros((500, 2)),
-               np.zeros(500, np.int64))
-        n, bad = kernel(tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_cell,
-                        tissue.he_next, tissue.he_prev, tissue.he_twin, tissue.cell_he,
-                        tissue.edges, np.zeros(tissue.n_half_edges, np.int8),
-                        tissue.box.vector, T1_RULES[rule], 0.15, 0.2, model.vector,
-                        model.shape_code, geom.edge_vec, geom.edge_len, geom.edge_inv,
-                        geom.area, geom.perimeter, geom.q_edge, geom.q_active, *log, 0, 0,
-                        NO_DECISIONS, NO_DECISIONS)
-        return n, tissue.positions, tissue.halfedge_table(), log[1][:n]
+        n, _, cells = _sweep(kernel, tissue, vf.VertexModel(beta=0.3, shape_tensor=shape_tensor),
+                             rule, tissue.edges, 0.2)
+        return n, tissue.positions, tissue.halfedge_table(), cells
 
     general = sweep(t1_sweep, "edge")
     assert general[0] > 3, "too few flips: the test checks little"
