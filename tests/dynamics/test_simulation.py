@@ -180,6 +180,56 @@ def test_short_kernel_chunks_for_ctrl_c_change_no_bit(monkeypatch):
     assert np.array_equal(final(10**12), final(1000))
 
 
+def test_the_t1_memo_outlives_kernel_calls_but_not_an_updater_that_flips(monkeypatch):
+    """A run keeps the T1 sweep's eligibility memo from kernel call to kernel call (a
+    10^5-cell run returns every 10 steps) and forgets it when an updater acts: the call
+    after the updater gets an empty memo, and the run is bitwise the run split there
+    (each run starts afresh)."""
+    from vertexflow.dynamics import simulation
+    from vertexflow.dynamics.triggers import Periodic, Updater
+    from vertexflow.physics.t1 import flippable_edges, t1_flip
+
+    monkeypatch.setattr(simulation, "CHUNK_VERTEX_STEPS", 3000)  # calls of 10 steps
+    memo_at = {}  # first step of every kernel call -> whether its memo held anything
+
+    def recording(kernel):
+        def call(*args):
+            memo_at[args[-2]] = bool(args[-1].any())
+            return kernel(*args)
+        return call
+
+    def flip_some(tissue):
+        for h in flippable_edges(tissue)[:40:4]:
+            if h in flippable_edges(tissue):
+                t1_flip(tissue, h, 0.05)
+
+    class Flipper(Updater):
+        trigger = Periodic(10**9, phase=150)
+
+        def update(self, sim):
+            flip_some(sim.tissue)
+
+    def simulation_of(seed=2):
+        return Simulation(vf.voronoi(150, seed=seed), vf.VertexModel(beta=0.45),
+                          record_every=500, t1_threshold=0.05, t1_new_length=0.08)
+
+    whole = simulation_of()
+    kernel = whole._kernel()
+    monkeypatch.setattr(whole, "_kernel", lambda: recording(kernel))
+    whole.run(400, updaters=[Flipper()])
+    assert sorted(memo_at)[:3] == [0, 10, 20] and 150 in memo_at
+    assert not memo_at[0] and memo_at[140] and memo_at[160]  # kept from call to call
+    assert not memo_at[150]  # forgotten after the updater
+    split = simulation_of()
+    split.run(150)
+    flip_some(split.tissue)
+    split.run(250)
+    assert whole.t1.n_total > 10, "too few flips: the memo hardly matters"
+    whole.tissue.validate()
+    assert np.array_equal(whole.tissue.positions, split.tissue.positions)
+    assert np.array_equal(whole.tissue.he_next, split.tissue.he_next)
+
+
 def test_run_checks_the_arrays_at_its_start_and_after_every_updater():
     """The records no longer check the tissue's arrays (the kernels alone write them
     between records); the run does, before any kernel and after each updater."""

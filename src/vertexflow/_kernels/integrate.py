@@ -51,20 +51,22 @@ def _advance_kernel(vectorized_trials: bool, flip_trials: bool):
                 box, params, shape_code, dt_over_gamma, strain_step, n_steps, t1_rule,
                 t1_threshold, t1_new_length, edge_vec, edge_len, edge_inv, area, perimeter,
                 q_edge, q_active, centre, log_edge, log_cells, log_xy, log_step, n_logged,
-                first_step):
+                first_step, eligible):
         """Advance ``n_steps`` steps in place; return ``(steps_done, status, cell, n_logged)``.
 
         ``status`` is ``OK``, ``BAD_CELL`` (``cell`` is the offending cell; the positions are
         those at the start of the failing step) or ``LOG_FULL``.  Flips are appended to the
         log arrays from index ``n_logged`` with their global step ``first_step + k``.  The
         per-cell stresses and the forces are work arrays of this call (a run holds no memory
-        for them while it measures observables).  A nonzero ``strain_step`` shears the box
+        for them while it measures observables).  ``eligible`` (int8, one per half-edge) is
+        the T1 sweep's eligibility memo (:data:`~vertexflow._kernels.t1.t1_sweep`), which
+        the caller keeps from call to call while only these kernels change the mesh (zeros
+        for a mesh it has not seen): a 10^5-cell run returns every 10 steps.  A nonzero ``strain_step`` shears the box
         continuously: after every step the Lees-Edwards strain ``box[2]`` grows by it and
         every vertex moves affinely, ``x += strain_step * y``.
         """
         capacity = log_edge.shape[0]
         n_verts = positions.shape[0]
-        eligible = np.zeros(he_src.shape[0], dtype=np.int8)  # the T1 sweep's memo (this call only)
         # the trials decided before each sweep (the vectorized kernel, rules that test a flip
         # in place); empty arrays: the sweep decides them itself, one by one
         decided = vectorized_trials and trials_in_place(t1_rule, shape_code)

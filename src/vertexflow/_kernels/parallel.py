@@ -213,13 +213,12 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
                      edges, box, params, shape_code, dt_over_gamma, strain_step, n_steps,
                      t1_rule, t1_threshold, t1_new_length, edge_vec, edge_len, edge_inv, area,
                      perimeter, q_edge, q_active, centre, log_edge, log_cells, log_xy, log_step,
-                     n_logged, first_step):
+                     n_logged, first_step, eligible):
     """:func:`~vertexflow._kernels.integrate.advance` (same arguments, same returns, the
     same arithmetic) with the passes of this module; the thread count is numba's
     (``numba.set_num_threads``)."""
     capacity = log_edge.shape[0]
     n_verts = positions.shape[0]
-    eligible = np.zeros(he_src.shape[0], dtype=np.int8)
     area_stress = np.empty((cell_he.shape[0], 3))
     tension = np.empty(cell_he.shape[0])
     forces = np.empty((n_verts, 2))

@@ -238,6 +238,9 @@ class Simulation:
                      and t.n_cells >= defaults.VECTORIZED_TRIALS_MIN_CELLS
                      and trials_in_place.py_func(self._t1_code, self.model.shape_code))
         ask_at_record = False
+        # the T1 sweep's eligibility memo, kept from kernel call to kernel call; it depends
+        # on the topology, so renumbering and updaters reset it
+        eligible = np.zeros(t.n_half_edges, dtype=np.int8)
         bar = progress_bar(int(n_steps), bool(progress), unit="step",
                            desc=progress if isinstance(progress, str) else "simulating")
         try:
@@ -246,6 +249,7 @@ class Simulation:
                     if updater.trigger(self.step):
                         updater.update(self)
                         t.check_arrays()  # an updater may have changed the tissue
+                        eligible = np.zeros(t.n_half_edges, dtype=np.int8)
                 natural = min(target, (self.step // self.record_every + 1) * self.record_every,
                               *(u.trigger.next_step(self.step + 1) for u in updaters))
                 stop = min(natural, self.step + max(1, CHUNK_VERTEX_STEPS // t.n_verts))
@@ -256,7 +260,7 @@ class Simulation:
                         stop - self.step, self._t1_code, self.t1_threshold, self.t1_new_length,
                         g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge,
                         g.q_active, g.centre, self._log_edge, self._log_cells, self._log_xy,
-                        self._log_step, 0, self.step)
+                        self._log_step, 0, self.step, eligible)
                 if ask_at_record:  # after a record that followed steps of this run
                     ask_at_record = False
                     if background.ready(integrate.advance_vectorized, args):
@@ -277,7 +281,8 @@ class Simulation:
                         writer.record_t1(flips)
                     raise self._blow_up(failed_at, cell)
                 if self.step % self.record_every == 0:
-                    self._renumber()
+                    if self._renumber():
+                        eligible[:] = 0
                     last = self._record(writers, T1Records.join(pending))
                     pending = []
                     ask_at_record = vectorize
@@ -301,13 +306,12 @@ class Simulation:
             return integrate.advance_flip_trials
         return self._one_thread
 
-    def _renumber(self) -> None:
+    def _renumber(self) -> bool:
         """Keep a large tissue's memory order coherent (see ``Tissue.renumber``): at the
         record steps that are multiples of ``RENUMBER_EVERY``, so that a resumed run
-        renumbers where the uninterrupted one did."""
-        if (self.tissue.n_cells >= defaults.RENUMBER_MIN_CELLS
-                and self.step % defaults.RENUMBER_EVERY == 0):
-            self.tissue.renumber()
+        renumbers where the uninterrupted one did.  Returns whether anything moved."""
+        return (self.tissue.n_cells >= defaults.RENUMBER_MIN_CELLS
+                and self.step % defaults.RENUMBER_EVERY == 0 and self.tissue.renumber())
 
     def _drain(self, n: int) -> T1Records:
         if n == 0:
