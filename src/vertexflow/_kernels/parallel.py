@@ -213,22 +213,24 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
                      edges, box, params, shape_code, dt_over_gamma, strain_step, n_steps,
                      t1_rule, t1_threshold, t1_new_length, edge_vec, edge_len, edge_inv, area,
                      perimeter, q_edge, q_active, centre, log_edge, log_cells, log_xy, log_step,
-                     n_logged, first_step, eligible):
+                     n_logged, first_step, eligible, vert_start, vert_out, table_ready):
     """:func:`~vertexflow._kernels.integrate.advance` (same arguments, same returns, the
     same arithmetic) with the passes of this module; the thread count is numba's
-    (``numba.set_num_threads``)."""
+    (``numba.set_num_threads``).  ``vert_start, vert_out`` is the table of
+    :func:`outgoing_half_edges`, kept by the caller with the T1 memo ``eligible``: built
+    here if ``table_ready[0]`` is 0 (which it then sets to 1), and updated at every flip."""
     capacity = log_edge.shape[0]
     n_verts = positions.shape[0]
     area_stress = np.empty((cell_he.shape[0], 3))
     tension = np.empty(cell_he.shape[0])
     forces = np.empty((n_verts, 2))
-    vert_start = np.empty(n_verts + 1, dtype=np.int64)
-    vert_out = np.empty_like(he_src)
     pull = np.empty((he_src.shape[0], 2))
     decisions = np.empty(edges.shape[0], dtype=np.int8)
     touched = np.zeros(cell_he.shape[0], dtype=np.int8)
     trials = trials_in_place(t1_rule, shape_code)
-    outgoing_half_edges(he_src, he_twin, edges, vert_start, vert_out)
+    if table_ready[0] == 0:
+        outgoing_half_edges(he_src, he_twin, edges, vert_start, vert_out)
+        table_ready[0] = 1
     for k in range(n_steps):
         bad, n_short = geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he,
                                          edges, box, shape_code, edge_vec, edge_len, edge_inv,

@@ -238,9 +238,10 @@ class Simulation:
                      and t.n_cells >= defaults.VECTORIZED_TRIALS_MIN_CELLS
                      and trials_in_place.py_func(self._t1_code, self.model.shape_code))
         ask_at_record = False
-        # the T1 sweep's eligibility memo, kept from kernel call to kernel call; it depends
-        # on the topology, so renumbering and updaters reset it
-        eligible = np.zeros(t.n_half_edges, dtype=np.int8)
+        # the T1 sweep's eligibility memo and the threaded kernel's table of the half-edges
+        # leaving every vertex, kept from kernel call to kernel call; they depend on the
+        # topology, so renumbering and updaters reset them
+        eligible, vertex_table = self._topology_memos(advance)
         bar = progress_bar(int(n_steps), bool(progress), unit="step",
                            desc=progress if isinstance(progress, str) else "simulating")
         try:
@@ -249,7 +250,7 @@ class Simulation:
                     if updater.trigger(self.step):
                         updater.update(self)
                         t.check_arrays()  # an updater may have changed the tissue
-                        eligible = np.zeros(t.n_half_edges, dtype=np.int8)
+                        eligible, vertex_table = self._topology_memos(advance)
                 natural = min(target, (self.step // self.record_every + 1) * self.record_every,
                               *(u.trigger.next_step(self.step + 1) for u in updaters))
                 stop = min(natural, self.step + max(1, CHUNK_VERTEX_STEPS // t.n_verts))
@@ -260,7 +261,7 @@ class Simulation:
                         stop - self.step, self._t1_code, self.t1_threshold, self.t1_new_length,
                         g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge,
                         g.q_active, g.centre, self._log_edge, self._log_cells, self._log_xy,
-                        self._log_step, 0, self.step, eligible)
+                        self._log_step, 0, self.step, eligible, *vertex_table)
                 if ask_at_record:  # after a record that followed steps of this run
                     ask_at_record = False
                     if background.ready(integrate.advance_vectorized, args):
@@ -282,7 +283,7 @@ class Simulation:
                     raise self._blow_up(failed_at, cell)
                 if self.step % self.record_every == 0:
                     if self._renumber():
-                        eligible[:] = 0
+                        eligible, vertex_table = self._topology_memos(advance)
                     last = self._record(writers, T1Records.join(pending))
                     pending = []
                     ask_at_record = vectorize
@@ -305,6 +306,17 @@ class Simulation:
         if trials_by_flipping.py_func(self._t1_code, self.model.shape_code):
             return integrate.advance_flip_trials
         return self._one_thread
+
+    def _topology_memos(self, advance) -> tuple:
+        """Fresh work arrays that a kernel fills and keeps up to date through its flips:
+        the T1 eligibility memo and, for the threaded kernel, the table of every vertex's
+        outgoing half-edges (``vert_start, vert_out, ready``; built by its first call)."""
+        t = self.tissue
+        eligible = np.zeros(t.n_half_edges, dtype=np.int8)
+        if advance is not parallel.advance_parallel:
+            return eligible, ()
+        return eligible, (np.empty(t.n_verts + 1, dtype=np.int64), np.empty_like(t.he_src),
+                          np.zeros(1, dtype=np.int8))
 
     def _renumber(self) -> bool:
         """Keep a large tissue's memory order coherent (see ``Tissue.renumber``): at the
