@@ -29,17 +29,25 @@ def _outgoing(tissue):
 
 
 def _gathered_forces(tissue, model):
+    """The forces of forces_parallel, read off the Euler step it makes from r = 0 with
+    dt/gamma = 1 (0 + 1 * F is F bit for bit), which it checks against a real step."""
     g = vf.compute_geometry(tissue, model.shape_tensor)
     area_stress, tension = np.empty((tissue.n_cells, 3)), np.empty(tissue.n_cells)
-    forces.model_cell_coefficients(g.area, g.perimeter, g.q_active, model.vector, area_stress, tension)
-    out, pull = np.empty((tissue.n_verts, 2)), np.empty((tissue.n_half_edges, 2))
-    moved = tissue.positions.copy()
+    forces.model_cell_coefficients(g.area, g.perimeter, g.q_active, model.vector, area_stress,
+                                   tension)
+    pull = np.empty((tissue.n_half_edges, 2))
+
+    def moved(start, dt):
+        out = start.copy()
+        parallel.forces_parallel(tissue.he_cell, tissue.he_twin, tissue.edges, g.edge_vec,
+                                 g.edge_inv, *_outgoing(tissue), area_stress, tension, pull,
+                                 out, dt, 0.0)
+        return out
+
+    gathered = moved(np.zeros_like(tissue.positions), 1.0)
     dt = 0.01
-    parallel.forces_parallel(tissue.he_cell, tissue.he_twin, tissue.edges, g.edge_vec,
-                             g.edge_inv, *_outgoing(tissue), area_stress, tension, pull, out,
-                             moved, dt, 0.0)
-    assert np.array_equal(moved, tissue.positions + dt * out)  # the Euler step, same bits
-    return out
+    assert np.array_equal(moved(tissue.positions, dt), tissue.positions + dt * gathered)
+    return gathered
 
 
 @pytest.mark.parametrize("shape", ["edge", "area_inertia"])

@@ -61,9 +61,10 @@ def _advance_kernel(vectorized_trials: bool, flip_trials: bool):
         for them while it measures observables).  ``eligible`` (int8, one per half-edge) is
         the T1 sweep's eligibility memo (:data:`~vertexflow._kernels.t1.t1_sweep`), which
         the caller keeps from call to call while only these kernels change the mesh (zeros
-        for a mesh it has not seen): a 10^5-cell run returns every 10 steps.  A nonzero ``strain_step`` shears the box
-        continuously: after every step the Lees-Edwards strain ``box[2]`` grows by it and
-        every vertex moves affinely, ``x += strain_step * y``.
+        for a mesh it has not seen): a 10^5-cell run returns every 10 steps.  A nonzero
+        ``strain_step`` shears the box continuously: after every step the Lees-Edwards
+        strain ``box[2]`` grows by it and every vertex moves affinely,
+        ``x += strain_step * y``.
         """
         capacity = log_edge.shape[0]
         n_verts = positions.shape[0]

@@ -24,7 +24,7 @@ So a step makes the arithmetic of the one-thread kernel
 (:func:`~vertexflow._kernels.integrate.advance`) bit for bit, on any number of threads,
 and a resumed run repeats an uninterrupted one.  A run takes this kernel only on more
 than one thread: on one, its extra pass over the half-edges (the forces of every edge on
-its ends, stored to be gathered) makes it 8-20 % slower than the scatter at 10^4-10^5
+its ends, stored to be gathered) makes it 8-22 % slower than the scatter at 10^4-10^5
 cells.  The kernels are compiled on first use only, so runs of small tissues never pay
 for their compilation.
 """
@@ -85,8 +85,9 @@ def outgoing_half_edges(he_src, he_twin, edges, vert_start, vert_out):
     Fills ``vert_start`` (V + 1,) and ``vert_out`` (H,): the half-edges leaving vertex i
     are ``vert_out[vert_start[i]:vert_start[i + 1]]``, in the order of their edges in
     ``edges``, which is ascending (:attr:`~vertexflow.mesh.Tissue.edges`; an edge ``e``
-    adds to its source with ``e`` and to its target with ``twin[e]``).  T1 flips keep every vertex's number of edges, so only the lists of
-    the flipped edges' ends change (:func:`update_outgoing`)."""
+    adds to its source with ``e`` and to its target with ``twin[e]``).  T1 flips keep
+    every vertex's number of edges, so only the lists of the flipped edges' ends change
+    (:func:`update_outgoing`)."""
     n_v = vert_start.shape[0] - 1
     for i in range(n_v + 1):
         vert_start[i] = 0
@@ -135,12 +136,13 @@ def update_outgoing(he_src, he_prev, he_twin, flipped, vert_start, vert_out):
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def forces_parallel(he_cell, he_twin, edges, edge_vec, edge_inv, vert_start, vert_out,
-                    area_stress, tension, pull, forces, positions, dt_over_gamma, strain_step):
+                    area_stress, tension, pull, positions, dt_over_gamma, strain_step):
     """From the per-cell stress coefficients (``area_stress``, ``tension``), the force of
     every edge on its two ends, then the force on every vertex gathered from its edges
     (the forces of :func:`~vertexflow._kernels.forces.distribute_forces` bit for bit) and
     the vertex moved by them: ``r += (dt/gamma) F``, then the affine shear
-    ``x += strain_step * y`` (in the gather's loop, to save a fork and join of the threads).
+    ``x += strain_step * y`` (in the gather's loop, to save a fork and join of the threads;
+    the forces themselves are not stored).
 
     ``pull`` (H, 2) is a work array: ``pull[g]`` is the force of the edge of g on the
     source of g, evaluated as the scatter does (on the edge's half-edge in ``edges``, by
@@ -173,15 +175,13 @@ def forces_parallel(he_cell, he_twin, edges, edge_vec, edge_inv, vert_start, ver
         pull[h, 1] = ay + ty
         pull[t, 0] = ax - tx
         pull[t, 1] = ay - ty
-    for i in prange(forces.shape[0]):
+    for i in prange(positions.shape[0]):
         fx = 0.0
         fy = 0.0
         for a in range(vert_start[i], vert_start[i + 1]):
             g = uint64(vert_out[a])
             fx += pull[g, 0]
             fy += pull[g, 1]
-        forces[i, 0] = fx
-        forces[i, 1] = fy
         positions[i, 0] += dt_over_gamma * fx
         positions[i, 1] += dt_over_gamma * fy
         if strain_step != 0.0:
@@ -220,10 +220,8 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
     :func:`outgoing_half_edges`, kept by the caller with the T1 memo ``eligible``: built
     here if ``table_ready[0]`` is 0 (which it then sets to 1), and updated at every flip."""
     capacity = log_edge.shape[0]
-    n_verts = positions.shape[0]
     area_stress = np.empty((cell_he.shape[0], 3))
     tension = np.empty(cell_he.shape[0])
-    forces = np.empty((n_verts, 2))
     pull = np.empty((he_src.shape[0], 2))
     decisions = np.empty(edges.shape[0], dtype=np.int8)
     touched = np.zeros(cell_he.shape[0], dtype=np.int8)
@@ -262,7 +260,7 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
             if bad >= 0:
                 return k, BAD_CELL, bad, n_logged
         forces_parallel(he_cell, he_twin, edges, edge_vec, edge_inv, vert_start, vert_out,
-                        area_stress, tension, pull, forces, positions, dt_over_gamma, strain_step)
+                        area_stress, tension, pull, positions, dt_over_gamma, strain_step)
         if strain_step != 0.0:
             box[2] += strain_step
         if 2 * n_logged >= capacity:

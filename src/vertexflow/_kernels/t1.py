@@ -239,6 +239,15 @@ def trials_in_place(rule, shape_code):
     return (rule == LENGTHENING or rule == ENERGY) and shape_code == 0
 
 
+@_scalar
+def trials_by_flipping(rule, shape_code):
+    """Whether the T1 ``rule`` tests a flip by making it, measuring and undoing it: the
+    lengthening and energy rules with an inertia shape tensor (codes 1 and 2), the only
+    runs that need :data:`t1_sweep` rather than :data:`t1_sweep_in_place`; call
+    ``trials_by_flipping.py_func`` from Python."""
+    return (rule == LENGTHENING or rule == ENERGY) and shape_code != 0
+
+
 @inner_kernel
 def _forget_eligibility(he_next, he_twin, cell_he, cells, eligible):
     """Mark unknown the eligibility of every edge of the four ``cells`` of a flip just made.
@@ -645,8 +654,9 @@ def _inline_twins(functions):
     Only :func:`decide_trials` uses them, and only the kernels that decide trials
     beforehand (the threaded time step of large tissues and
     :func:`~vertexflow._kernels.integrate.advance_vectorized`, both compiled on first use)
-    compile it: its vectorized loop takes seconds to compile, which no cold start pays.  Not cached on their own (they exist only inlined),
-    so their cache entries cannot mix with those of the originals."""
+    compile it: its vectorized loop takes seconds to compile, which no cold start pays.
+    Not cached on their own (they exist only inlined), so their cache entries cannot mix
+    with those of the originals."""
     namespace = dict(globals())
     for name, function in functions.items():
         twin = types.FunctionType(function.__code__, namespace, name, function.__defaults__,
@@ -729,15 +739,6 @@ def trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, t
                   decisions, np.int64(0), edges.shape[0])
 
 
-@_scalar
-def trials_by_flipping(rule, shape_code):
-    """Whether the T1 ``rule`` tests a flip by making it, measuring and undoing it: the
-    lengthening and energy rules with an inertia shape tensor (codes 1 and 2), the only
-    runs that need :data:`t1_sweep` rather than :data:`t1_sweep_in_place`; call
-    ``trials_by_flipping.py_func`` from Python."""
-    return (rule == LENGTHENING or rule == ENERGY) and shape_code != 0
-
-
 def _t1_sweep_kernel(flip_trials: bool):
     """The kernel :data:`t1_sweep`, or without ``flip_trials`` :data:`t1_sweep_in_place`,
     which cannot make and undo a trial flip (the rules of :func:`trials_by_flipping`) and
@@ -764,8 +765,9 @@ def _t1_sweep_kernel(flip_trials: bool):
         is brought up to date at once, so that the arrays describe the mesh at the end of the
         sweep and later candidates see the moved vertices.  ``params`` and ``shape_code`` are
         the model's (forces and energy of the rules that test a flip).  The log arrays are
-        filled from index ``n_logged`` while there is room.  Returns ``(n_logged, bad)``: the new number of logged flips and
-        a cell left inverted by a flip of an unconditional rule (or -1).
+        filled from index ``n_logged`` while there is room.  Returns ``(n_logged, bad)``:
+        the new number of logged flips and a cell left inverted by a flip of an
+        unconditional rule (or -1).
 
         ``decisions`` (int8, one per entry of ``edges``, or empty for none) holds the
         in-place trial of every candidate evaluated before the sweep on its starting state
@@ -833,9 +835,9 @@ def _t1_sweep_kernel(flip_trials: bool):
                     keep = decisions[k] == KEEP
                 else:
                     keep = _keeps_flip(rule, length, inv_length, model,
-                                       _trial_loads(he_next, he_prev, he_twin, h, edge_vec, edge_len,
-                                                    edge_inv, area, perimeter, q_edge, c1, c2, c3,
-                                                    c4))
+                                       _trial_loads(he_next, he_prev, he_twin, h, edge_vec,
+                                                    edge_len, edge_inv, area, perimeter, q_edge,
+                                                    c1, c2, c3, c4))
                 if not keep:
                     continue
                 tested = False  # decided: make the flip

@@ -12,6 +12,6 @@ from .geometry import (SHAPE_TENSORS, Geometry, Polygons, as_tensors, cell_areas
                        shape_tensor_code, shape_tensors)
 from .tissue import INDEX, NO_CELL, Tissue
 
-__all__ = ["Box", "Tissue", "INDEX", "NO_CELL", "Geometry", "Polygons", "SHAPE_TENSORS", "as_tensors",
-           "cell_areas", "cell_centres", "cell_perimeters", "cell_polygons", "compute_geometry",
-           "elongation", "shape_tensor_code", "shape_tensors"]
+__all__ = ["Box", "Tissue", "INDEX", "NO_CELL", "Geometry", "Polygons", "SHAPE_TENSORS",
+           "as_tensors", "cell_areas", "cell_centres", "cell_perimeters", "cell_polygons",
+           "compute_geometry", "elongation", "shape_tensor_code", "shape_tensors"]

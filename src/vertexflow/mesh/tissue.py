@@ -8,9 +8,10 @@ counterclockwise.  On a free boundary the half-edges with no cell on their left 
 (>= 3) and vertices any degree.
 
 All arrays are flat numpy arrays (:data:`INDEX` = int32 indices, float64 positions) so
-that the numba kernels of :mod:`vertexflow._kernels` work on them directly.  :meth:`Tissue.halfedge_table`
-and :meth:`Tissue.from_halfedge_table` are the stored form of a tissue (one trajectory
-frame); :meth:`Tissue.validate` names the first broken invariant.
+that the numba kernels of :mod:`vertexflow._kernels` work on them directly.
+:meth:`Tissue.halfedge_table` and :meth:`Tissue.from_halfedge_table` are the stored form
+of a tissue (one trajectory frame); :meth:`Tissue.validate` names the first broken
+invariant.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from .geometry import cell_polygons, compute_geometry
 
 NO_CELL = -1
 #: dtype of every index array of a tissue.  32 bits, not 64: the time step streams these
-#: arrays from memory at 10^4-10^5 cells, where halving them makes a step 12-24 % faster
+#: arrays from memory at 10^4-10^5 cells, where halving them makes a step 12-22 % faster
 #: (README, "Speed"); they address up to 2^31 - 1 half-edges.
 INDEX = np.int32
 
