@@ -4,7 +4,7 @@ rotations of a free tissue, and the field against a plain-NumPy reference."""
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import vertexflow as vf
@@ -120,7 +120,9 @@ def test_charges_on_the_torus_sum_to_zero(seed, strain, nx, ny):
     grid = Grid.for_box(box, 0.5)
     q = np.random.default_rng(seed).normal(size=(grid.ny, grid.nx, 2))
     defects = find_defects(NematicField(grid, q))
-    assert len(defects) > 0
+    # a random field may have no defect at all (seed 653 on 4 x 4 nodes): such an example
+    # checks nothing and is discarded (hypothesis fails the test if most of them are)
+    assume(len(defects) > 0)
     assert defects.total_charge == 0.0
     assert set(defects.charge) <= {0.5, -0.5, 1.0}
 
