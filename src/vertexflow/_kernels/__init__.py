@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import types
 from pathlib import Path
 
 from numba import njit
@@ -88,6 +89,25 @@ def inner_kernel(function):
     kernel cannot be called from Python: numba then jumps to a missing entry point and
     the interpreter dies, so call (and test) the kernels that call it."""
     return njit(cache=True, error_model="numpy", no_cpython_wrapper=True)(function)
+
+
+def inline_twins(functions: dict) -> dict:
+    """Twins of ``functions`` (name -> Python function) that numba inlines where they are
+    called (``inline="always"``), by name.  Each twin sees the globals of its function's
+    module with every name of ``functions`` bound to its twin, so that the twins call one
+    another's twins.  For the loop bodies that LLVM leaves calls in (a vectorized loop, the
+    body of a ``prange``), while the originals stay compiled helpers that LLVM inlines into
+    the other kernels.  Not cached on their own (they exist only inlined), so their cache
+    entries cannot mix with those of the originals, which share their names and lines."""
+    spaces = {name: dict(function.__globals__) for name, function in functions.items()}
+    twins = {}
+    for name, function in functions.items():
+        twin = types.FunctionType(function.__code__, spaces[name], name, function.__defaults__,
+                                  function.__closure__)
+        twins[name] = njit(inline="always", error_model="numpy")(twin)
+    for space in spaces.values():
+        space.update(twins)
+    return twins
 
 
 invalidate_stale_cache()

@@ -4,6 +4,11 @@ Every kernel receives the box as the float64 vector ``[Lx, Ly, strain, periodic,
 1/Ly]`` (:attr:`vertexflow.mesh.Box.vector`).  :func:`min_image` is the displacement
 between two points, :func:`wrap` the image of a point in the primary cell, in the spirit of
 jax-md's ``space`` module (docs/model.md, "Boxes").
+
+Both are compiled kernels of their own, which LLVM inlines into the kernels that call
+them; numba's own inlining (``inline="always"``) would type them again at every call site,
+about 0.5 s of a cold start.  The threaded kernels, whose loop bodies LLVM does not
+inline into, use inlined twins (:func:`vertexflow._kernels.inline_twins`).
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ from numba import njit
 MAX_IMAGES = 4.0
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def min_image(dx, dy, box):
     """Minimum-image displacement ``(dx, dy)`` in the box ``box = [Lx, Ly, strain, periodic, 1/Lx, 1/Ly]``.
 
@@ -57,7 +62,7 @@ def min_image(dx, dy, box):
     return dx, dy
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def wrap(x, y, box):
     """Image of the point ``(x, y)`` inside the primary cell ``[0, Lx) x [0, Ly)``."""
     if box[3] == 0.0:

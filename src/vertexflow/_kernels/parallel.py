@@ -34,17 +34,22 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange, uint64
 
-from .forces import cell_coefficients, edge_force
-from .geometry import _edge_shape, _inertia_q, update_edge
+from . import forces, geometry, inline_twins
+from .box import min_image
+from .forces import edge_force
+from .geometry import _inertia_q
 from .integrate import BAD_CELL, LOG_FULL, OK
 from .t1 import UNDECIDED, _decide_block, t1_sweep, trials_in_place
 
 # numba inlines these into the parallel loops (LLVM does not inline calls there, and a
-# call per edge or cell passing arrays costs more than the work)
-_update_edge = njit(cache=True, inline="always", error_model="numpy")(update_edge.py_func)
-_edge_shape_inline = njit(cache=True, inline="always", error_model="numpy")(_edge_shape.py_func)
-_cell_coefficients = njit(cache=True, inline="always",
-                          error_model="numpy")(cell_coefficients.py_func)
+# call per edge or cell passing arrays costs more than the work); the edge's twin calls
+# the twin of min_image
+_INLINED = inline_twins({f.py_func.__name__: f.py_func
+                         for f in (min_image, geometry.update_edge, geometry._edge_shape,
+                                   forces.cell_coefficients)})
+_update_edge = _INLINED["update_edge"]
+_edge_shape_inline = _INLINED["_edge_shape"]
+_cell_coefficients = _INLINED["cell_coefficients"]
 
 
 @njit(cache=True, parallel=True, error_model="numpy")

@@ -4,12 +4,10 @@
 
 from __future__ import annotations
 
-import types
-
 import numpy as np
 from numba import njit, uint64
 
-from . import inner_kernel
+from . import inline_twins, inner_kernel
 from .box import wrap
 from .forces import A0, BETA, K_A, K_P, P0
 from .geometry import _edge_shape, _inertia_q, update_edge
@@ -35,13 +33,13 @@ LOG_CELLS = 4
 FIXED, DOUBLE, LENGTHENING, ENERGY = range(4)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inner_kernel
 def _rotate(he_twin, he_prev, h):
     """The next half-edge leaving the source of ``h``, turning clockwise."""
     return he_twin[he_prev[h]]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inner_kernel
 def _is_three_fold(he_twin, he_prev, h):
     g1 = _rotate(he_twin, he_prev, h)
     if g1 == h:
@@ -52,7 +50,7 @@ def _is_three_fold(he_twin, he_prev, h):
     return _rotate(he_twin, he_prev, g2) == h
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inner_kernel
 def _n_sides(he_next, h):
     n = 1
     g = he_next[h]
@@ -130,12 +128,12 @@ def _flip_frame(e, e_xa, e_bz, e_wb, e_ay, length, inv):
     return px, py, x, z, w, y, (-hx, -hy), (hx, hy)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inner_kernel
 def _vector(edge_vec, g):
     return edge_vec[g, 0], edge_vec[g, 1]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inner_kernel
 def _frame_of(edge_vec, edge_len, edge_inv, h, p1, n1, p2, n2):
     """:func:`_flip_frame` of the edge ``h`` from the stored vectors of h and of the
     half-edges ``p1, n1, p2, n2`` before and after it in C1 and its twin in C2 (the loads
@@ -147,11 +145,6 @@ def _frame_of(edge_vec, edge_len, edge_inv, h, p1, n1, p2, n2):
     e_wb = _vector(edge_vec, p2)
     e_ay = _vector(edge_vec, n2)
     return _flip_frame(e, e_xa, e_bz, e_wb, e_ay, edge_len[h], edge_inv[h])
-
-
-#: :func:`~vertexflow._kernels.box.wrap` as a call of its own, for the three points of a
-#: flip (straight-line calls: no loop or branch around them, see :func:`_refresh_flip`).
-_wrapped = inner_kernel(wrap.py_func)
 
 
 @njit(cache=True, error_model="numpy")
@@ -184,9 +177,9 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     mx = positions[a, 0] + 0.5 * edge_vec[h, 0]
     my = positions[a, 1] + 0.5 * edge_vec[h, 1]
     half = 0.5 * new_length
-    positions[a, 0], positions[a, 1] = _wrapped(mx + half * px, my + half * py, box)
-    positions[b, 0], positions[b, 1] = _wrapped(mx - half * px, my - half * py, box)
-    mx, my = _wrapped(mx, my, box)
+    positions[a, 0], positions[a, 1] = wrap(mx + half * px, my + half * py, box)
+    positions[b, 0], positions[b, 1] = wrap(mx - half * px, my - half * py, box)
+    mx, my = wrap(mx, my, box)
     # C1 and C2 lose the edge
     he_next[p1] = n1
     he_prev[n1] = p1
@@ -647,26 +640,13 @@ def _keeps_flip(rule, length, inv_length, model, loads):
     return valid & (along < 0.0)
 
 
-def _inline_twins(functions):
-    """Twins of ``functions`` (name -> Python function) that numba inlines and that call
-    one another's twins (they share one namespace of globals): the whole trial as one
-    loop body, which LLVM vectorizes; calls to compiled helpers it would leave in place.
-    Only :func:`decide_trials` uses them, and only the kernels that decide trials
-    beforehand (the threaded time step of large tissues and
-    :func:`~vertexflow._kernels.integrate.advance_vectorized`, both compiled on first use)
-    compile it: its vectorized loop takes seconds to compile, which no cold start pays.
-    Not cached on their own (they exist only inlined), so their cache entries cannot mix
-    with those of the originals."""
-    namespace = dict(globals())
-    for name, function in functions.items():
-        twin = types.FunctionType(function.__code__, namespace, name, function.__defaults__,
-                                  function.__closure__)
-        namespace[name] = njit(inline="always", error_model="numpy")(twin)
-    return namespace
-
-
-#: The inlined twins of the trial's arithmetic (:func:`_inline_twins`).
-_INLINED = _inline_twins(_TRIAL_MATH)
+#: Inlined twins of the trial's arithmetic (:func:`~vertexflow._kernels.inline_twins`):
+#: the whole trial as one loop body, which LLVM vectorizes (calls to the compiled helpers
+#: it would leave in place).  Only :func:`decide_trials` uses them, and only the kernels
+#: that decide trials beforehand (the threaded time step of large tissues and
+#: :func:`~vertexflow._kernels.integrate.advance_vectorized`, both compiled on first use)
+#: compile it: its vectorized loop takes seconds to compile, which no cold start pays.
+_INLINED = inline_twins(_TRIAL_MATH)
 _keeps_flip_inlined = _INLINED["_keeps_flip"]
 
 
