@@ -5,7 +5,8 @@ A step is the full time step of a run: geometry, T1 check and flips (default rul
 every 100 steps as in a default run.  For every size N and activity beta the benchmark
 prints, in one run:
 
-* ``us/step``: the best of ``--repeats`` timed chunks, after a warm-up;
+* ``us/step``: the best of the timed chunks (at least ``--repeats``, over at least
+  ``--seconds``), after a warm-up;
 * ``flips`` per step and ``short``, the number of edges below Delta_T1 (the candidates the
   T1 rule tests at every step);
 * ``yard``: microseconds per step of a naive numba kernel written here (passive area and
@@ -171,14 +172,24 @@ def n_short(tissue: vf.Tissue, threshold: float = 0.01) -> int:
     return int((vf.compute_geometry(tissue).edge_len[tissue.edges] < threshold).sum())
 
 
-def _timed(fn) -> float:
+def interleaved_best(functions, repeats: int, seconds: float) -> list[float]:
+    """Least seconds of each of ``functions`` (called in turn, round after round) over at
+    least ``repeats`` rounds and at least ``seconds`` of rounds: a burst of load on a
+    shared host that lasts longer than a few rounds then spoils a few samples, not all."""
+    best = [np.inf] * len(functions)
     start = time.perf_counter()
-    fn()
-    return time.perf_counter() - start
+    rounds = 0
+    while rounds < repeats or time.perf_counter() - start < seconds:
+        for k, function in enumerate(functions):
+            begin = time.perf_counter()
+            function()
+            best[k] = min(best[k], time.perf_counter() - begin)
+        rounds += 1
+    return best
 
 
 def measure_point(n: int, beta: float, args) -> dict:
-    """Step and yardstick of one (N, beta), interleaved ``args.repeats`` times."""
+    """Step and yardstick of one (N, beta), interleaved (:func:`interleaved_best`)."""
     tissue, model = warmed(n, beta, args.warmup, args.states)
     sim = Simulation(tissue, model, threads=1)
     sim.run(200)  # compile (or load the cache); leaves any transient of a tiling
@@ -195,39 +206,39 @@ def measure_point(n: int, beta: float, args) -> dict:
                   model.K_A, model.A0, model.K_P, model.P0, 0.01, k, ref_forces)
 
     yard(1)
-    steps = max(100, int(round(2e5 / n / 100)) * 100)
+    # chunks of about 10^6 cell steps, so that what a call of run() costs beyond its steps
+    # (checking the arrays, the first record) stays out of the step's cost, as in one long
+    # run of the command line
+    steps = max(100, int(round(2e6 / n / 100)) * 100)
     flips0, steps0 = sim.t1.n_total, sim.step
-    best_step = best_yard = np.inf
-    for _ in range(args.repeats):
-        best_step = min(best_step, _timed(lambda: sim.run(steps)) / steps)
-        best_yard = min(best_yard, _timed(lambda: yard(steps)) / steps)
+    best_step, best_yard = (t / steps for t in interleaved_best(
+        [lambda: sim.run(steps), lambda: yard(steps)], args.repeats, args.seconds))
     row = {"n": n, "beta": beta, "us": best_step * 1e6, "yard": best_yard * 1e6,
            "flips": (sim.t1.n_total - flips0) / (sim.step - steps0), "short": n_short(tissue)}
     if n == 1000:
-        row["writer"] = time_with_writer(sim, steps, args.repeats) / best_yard
+        row["writer"] = time_with_writer(sim, steps, args) / best_yard
     if n >= PARALLEL_MIN_CELLS and numba.config.NUMBA_NUM_THREADS >= 2:
-        one = two = np.inf
-        for _ in range(args.repeats):  # interleaved, as the yardstick
-            sim.threads = 1
-            one = min(one, _timed(lambda: sim.run(steps)) / steps)
-            sim.threads = 2
-            two = min(two, _timed(lambda: sim.run(steps)) / steps)
+
+        def on(threads):
+            sim.threads = threads
+            sim.run(steps)
+
+        one, two = interleaved_best([lambda: on(1), lambda: on(2)], args.repeats, args.seconds)
         sim.threads = 1
         row["threads"] = one / two
     return row
 
 
-def time_with_writer(sim: Simulation, steps: int, repeats: int) -> float:
+def time_with_writer(sim: Simulation, steps: int, args) -> float:
     """Best seconds per step with a trajectory writer attached (default frame interval)."""
-    best = np.inf
     with tempfile.TemporaryDirectory() as folder:
         writer = vf.TrajectoryWriter.create(Path(folder) / "run.h5", sim.tissue, sim.model, {}, 1,
                                             frame_every_for(sim.record_every))
         with writer:
             sim.run(100, writers=[writer])
-            for _ in range(repeats):
-                best = min(best, _timed(lambda: sim.run(steps, writers=[writer])) / steps)
-    return best
+            best, = interleaved_best([lambda: sim.run(steps, writers=[writer])], args.repeats,
+                                     args.seconds)
+    return best / steps
 
 
 STARTUP = """
@@ -299,7 +310,10 @@ def main() -> None:
     parser.add_argument("--large", action="store_true", help="add N = 100000")
     parser.add_argument("--betas", default="0.1,0.3,0.45", help="comma-separated beta")
     parser.add_argument("--warmup", type=int, default=60_000, help="warm-up steps (N <= 1000)")
-    parser.add_argument("--repeats", type=int, default=5, help="interleaved timed chunks")
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="least number of interleaved timed chunks")
+    parser.add_argument("--seconds", type=float, default=3.0,
+                        help="least seconds over which the chunks of a point are timed")
     parser.add_argument("--states", type=Path, default=None,
                         help="folder that keeps the warmed-up tissues between runs")
     parser.add_argument("--no-startup", action="store_true", help="skip start-up and memory")

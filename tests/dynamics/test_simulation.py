@@ -53,6 +53,23 @@ def test_records_at_multiples_of_record_every():
     assert sim.step == 120 and sim.time == pytest.approx(1.2)
 
 
+def test_a_run_without_writers_measures_only_after_its_steps(monkeypatch):
+    """Its observables at the start would go nowhere (the run returns those of its end):
+    one measurement per record step, so that runs called in a loop pay for no extra one."""
+    sim = Simulation(vf.hexagonal(100, seed=1), vf.VertexModel(beta=0.0), record_every=30)
+    measured = []
+    real = sim._measure
+    monkeypatch.setattr(sim, "_measure", lambda check: measured.append(sim.step) or real(check))
+    obs = sim.run(60)
+    assert measured == [30, 60] and obs["step"] == 60
+    assert sim.run(60)["step"] == 120 and measured == [30, 60, 90, 120]
+    assert sim.run(0)["step"] == 120 and measured == [30, 60, 90, 120, 120]
+    sim = Simulation(vf.hexagonal(100, seed=1), vf.VertexModel(beta=0.0))
+    sim.tissue.positions[:, 0] *= -1.0  # every cell clockwise: negative areas
+    with pytest.raises(vf.SimulationError, match="at step 0"):  # found by the first step
+        sim.run(10)
+
+
 def test_same_seed_same_run():
     runs = []
     for _ in range(2):

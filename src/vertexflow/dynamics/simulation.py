@@ -226,7 +226,7 @@ class Simulation:
         last = None
         if self.step % self.record_every == 0:
             missing = [w for w in writers if not w.has_step(self.step)]
-            if missing or not writers:
+            if missing:  # with no writer, the run's first record is the one after its steps
                 last = self._record(missing, T1Records.empty())
         pending = []  # flips since the last record, written with the next one
         threads_before = numba.get_num_threads()
