@@ -72,6 +72,9 @@ def _smallest_in_cycle(he_next, h):
     return best
 
 
+# numba-inlined, unlike the topology helpers above (compiled once, inlined by LLVM): it is
+# four loads, cheap to type again at its few call sites, which include the gathers of the
+# threaded trials; Python calls it too (vertexflow.physics.t1)
 @njit(cache=True, inline="always", error_model="numpy")
 def t1_cells(he_cell, he_next, he_prev, he_twin, h):
     """The cells (C1, C2, C3, C4) of a flip of ``h``: C1, C2 lose the edge, C3, C4 gain it."""
