@@ -11,6 +11,7 @@ from . import inline_twins, inner_kernel
 from .box import wrap
 from .forces import A0, BETA, K_A, K_P, P0
 from .geometry import _edge_shape, _inertia_q, update_edge
+from .memory import PREFETCH_DISTANCE, PREFETCH_MIN_EDGES, prefetch
 
 #: Decorator of the small helpers that index arrays for a trial: numba inlines them.
 _scalar = njit(cache=True, inline="always", error_model="numpy")
@@ -683,8 +684,21 @@ def _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, thr
     column_of = np.empty(TRIAL_CHUNK, dtype=np.int64)
     inv_length = 1.0 / new_length
     n = np.int64(0)  # not a literal 0, for which numba would compile _settle once more
+    # in a mesh larger than the caches, ask for the far inputs of the candidate some edges
+    # ahead (those of its twin, in another cell's stretch of the arrays): no effect on results
+    ahead = PREFETCH_DISTANCE if edges.shape[0] >= PREFETCH_MIN_EDGES else last
     for k in range(first, last):
         decisions[k] = NOT_CANDIDATE
+        if k + ahead < last:
+            g = edges[k + ahead]
+            if edge_len[g] < threshold:
+                t = he_twin[g]
+                prefetch(he_prev, t)
+                prefetch(he_next, t)
+                prefetch(he_cell, t)
+                prefetch(edge_vec, t)
+                prefetch(edge_len, t)
+                prefetch(edge_inv, t)
         h = edges[k]
         if edge_len[h] >= threshold:
             continue

@@ -1,0 +1,52 @@
+"""A software prefetch for the kernels' gathers from large meshes.
+
+:func:`prefetch` asks the processor to bring the cache line of ``array[i]`` (of
+``array[i, 0]`` for a 2-D array) into its caches, without waiting for it and without any
+effect on the results: LLVM's ``llvm.prefetch`` intrinsic, which targets without such an
+instruction drop.  The T1 trials gather their inputs from far apart in the mesh (the twin
+of a candidate edge lies in another cell's stretch of the half-edge arrays); in a tissue too
+large for the caches each such gather waits for memory, and asking for it a few dozen
+edges ahead lets those waits overlap (:data:`PREFETCH_MIN_EDGES`).
+"""
+
+from __future__ import annotations
+
+from llvmlite import ir
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+#: How many entries of ``edges`` ahead the trial gathers prefetch: about ten candidates in
+#: the rhombile and fluid regimes, where a sixth of the edges are candidates.
+PREFETCH_DISTANCE = 64
+
+#: Meshes of fewer edges (3 * 10^4: about 10^4 cells) fit the caches the trials read from:
+#: prefetching gains nothing there and costs 8 % of the trials at 1000 cells; at 10^5
+#: cells it saves 10-20 % of them (measured on a 2.6 GHz Xeon with 4 MB of L2 per core).
+PREFETCH_MIN_EDGES = 30_000
+
+
+@intrinsic
+def prefetch(typingctx, array, i):
+    """Prefetch the cache line of ``array[i]`` (``array[i, 0]`` if 2-D) for reading."""
+    if not isinstance(array, types.Array) or array.ndim > 2 or not isinstance(i, types.Integer):
+        return None
+
+    def codegen(context, builder, signature, args):
+        array_type, index_type = signature.args
+        data = context.make_array(array_type)(context, builder, args[0])
+        index = context.cast(builder, args[1], index_type, types.intp)
+        indices = [index] + [context.get_constant(types.intp, 0)] * (array_type.ndim - 1)
+        pointer = cgutils.get_item_pointer(context, builder, array_type, data, indices,
+                                           wraparound=False)
+        byte_pointer = ir.PointerType(ir.IntType(8))
+        i32 = ir.IntType(32)
+        function = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.VoidType(), [byte_pointer, i32, i32, i32]),
+            "llvm.prefetch.p0")
+        # read (0), keep in all cache levels (3), data cache (1)
+        builder.call(function, [builder.bitcast(pointer, byte_pointer), ir.Constant(i32, 0),
+                                ir.Constant(i32, 3), ir.Constant(i32, 1)])
+        return context.get_dummy_value()
+
+    return types.void(array, i), codegen

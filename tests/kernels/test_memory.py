@@ -1,0 +1,57 @@
+"""The software prefetch of the trial gathers (``vertexflow._kernels.memory``)."""
+
+import numpy as np
+import pytest
+from numba import njit
+from numba.core.errors import TypingError
+
+import vertexflow as vf
+from vertexflow._kernels.memory import PREFETCH_MIN_EDGES, prefetch
+from vertexflow._kernels.t1 import NOT_CANDIDATE, trial_decisions
+from vertexflow.physics import T1_RULES
+
+
+@njit
+def _touch(vector, matrix, index):
+    prefetch(vector, index)
+    prefetch(matrix, index)
+    return vector[index] + matrix[index, 1]
+
+
+def test_prefetch_reads_nothing_wrong_and_changes_nothing():
+    vector = np.arange(10.0)
+    matrix = np.arange(20.0).reshape(10, 2)
+    assert _touch(vector, matrix, np.int32(3)) == 3.0 + 7.0
+    assert _touch(vector, matrix, 9) == 9.0 + 19.0
+    np.testing.assert_array_equal(vector, np.arange(10.0))
+    np.testing.assert_array_equal(matrix, np.arange(20.0).reshape(10, 2))
+
+    @njit
+    def cube(a):
+        prefetch(a, 0)
+
+    with pytest.raises(TypingError):
+        cube(np.zeros((2, 2, 2)))
+
+
+def test_trials_decided_with_prefetch_equal_those_without():
+    """``trial_decisions`` prefetches in meshes of at least PREFETCH_MIN_EDGES edges: the
+    decisions over all edges of such a mesh equal those of the same edges passed a few
+    thousand at a time, which no prefetch touches."""
+    tissue = vf.voronoi(12_000, seed=2)
+    assert tissue.edges.shape[0] >= PREFETCH_MIN_EDGES
+    model = vf.VertexModel(beta=0.3)
+    g = model.geometry(tissue)
+    rule = (T1_RULES["lengthening"], 0.15, 0.2)
+
+    def decide(edges):
+        decisions = np.empty(edges.shape[0], np.int8)
+        trial_decisions(tissue.he_cell, tissue.he_next, tissue.he_prev, tissue.he_twin, edges,
+                        np.zeros(tissue.n_half_edges, np.int8), *rule, model.vector, g.edge_vec,
+                        g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge, decisions)
+        return decisions
+
+    whole = decide(tissue.edges)
+    parts = np.concatenate([decide(part) for part in np.array_split(tissue.edges, 10)])
+    np.testing.assert_array_equal(whole, parts)
+    assert (whole != NOT_CANDIDATE).sum() > 1000  # many trials, prefetched ahead
