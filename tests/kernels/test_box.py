@@ -28,6 +28,7 @@ def test_box_displacement_reduces_any_finite_vector():
 
 
 def test_a_vertex_sent_far_away_stops_the_run_as_a_blow_up():
+    vf.Simulation(vf.hexagonal(100, seed=1), vf.VertexModel()).run(1)  # compiled: time the step
     sim = vf.Simulation(vf.hexagonal(100, seed=1), vf.VertexModel())
     sim.tissue.positions[7] = 1e12
     start = time.monotonic()
