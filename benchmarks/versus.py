@@ -1,0 +1,119 @@
+"""The one-thread time step of this checkout against another git revision, in one process.
+
+Timings from separate processes on a shared host vary by 15-20 % at 10^5 cells (memory
+bandwidth) and by several per cent at 1000, which hides the changes that speed work is
+made of.  This script extracts the other revision's package from git as a second package,
+``vertexflow_other`` (its absolute imports renamed), and times the step kernel of both
+(``_kernels.integrate.advance_vectorized``, direct calls without Python in between) on
+the same warmed-up tissues, chunk for chunk in alternation, keeping the best chunk of
+each.  Both copies follow the same trajectory (a kernel change that keeps the bits
+keeps them equal), so every pair of chunks times the same work.  Timing this checkout
+against itself gives the noise floor (+-1.4 % at N = 1000 on the development machine).
+
+Usage::
+
+    python benchmarks/versus.py HEAD~3                      # N = 1000, beta 0.1, 0.3, 0.45
+    python benchmarks/versus.py 012712c --sizes 1000,100000 --states /tmp/vf-states
+
+``--states`` shares the warmed-up tissues of ``step_speed.py``.  The other revision's
+kernel must take the same arguments as this one's (since the T1 memo became an argument).
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import re
+import subprocess
+import sys
+import tarfile
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from step_speed import warmed  # noqa: E402 - the benchmarks folder is the script's own
+
+import vertexflow as vf  # noqa: E402
+from vertexflow._kernels import integrate  # noqa: E402
+from vertexflow.mesh import Geometry  # noqa: E402
+
+OTHER = "vertexflow_other"
+_IMPORTS = re.compile(r"\b(from|import) vertexflow\b")
+
+
+def extract(revision: str, folder: Path) -> Path:
+    """Write the package of ``revision`` to ``folder/vertexflow_other``."""
+    repo = Path(__file__).resolve().parents[1]
+    archive = subprocess.run(["git", "-C", str(repo), "archive", revision, "src/vertexflow"],
+                             check=True, capture_output=True).stdout
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(folder, filter="data")
+    package = folder / OTHER
+    (folder / "src" / "vertexflow").rename(package)
+    for source in package.rglob("*.py"):
+        source.write_text(_IMPORTS.sub(rf"\1 {OTHER}", source.read_text()))
+    return package
+
+
+def stepper(kernel, tissue: vf.Tissue, model: vf.VertexModel, steps: int):
+    """A function that advances a copy of ``tissue`` by ``steps`` steps with ``kernel``."""
+    t = tissue.copy()
+    g = Geometry.empty(t.n_half_edges, t.n_cells)
+    box = t.box.vector.copy()
+    log = (np.zeros(1 << 16, np.int64), np.zeros((1 << 16, 4), np.int64),
+           np.zeros((1 << 16, 2)), np.zeros(1 << 16, np.int64))
+    eligible = np.zeros(t.n_half_edges, np.int8)
+
+    def run():
+        kernel(t.positions, t.he_src, t.he_tgt, t.he_cell, t.he_next, t.he_prev, t.he_twin,
+               t.cell_he, t.edges, box, model.vector, model.shape_code, 0.01, 0.0, steps, 2,
+               0.01, 0.015, g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge,
+               g.q_active, g.centre, *log, 0, 0, eligible)
+
+    return run, t
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("revision", help="the git revision to time against (e.g. HEAD~1)")
+    parser.add_argument("--sizes", default="1000", help="comma-separated N")
+    parser.add_argument("--betas", default="0.1,0.3,0.45", help="comma-separated beta")
+    parser.add_argument("--rounds", type=int, default=9, help="alternating timed chunks")
+    parser.add_argument("--warmup", type=int, default=60_000, help="warm-up steps (N <= 1000)")
+    parser.add_argument("--states", type=Path, default=None,
+                        help="folder that keeps the warmed-up tissues (as step_speed.py)")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as folder:
+        extract(args.revision, Path(folder))
+        sys.path.insert(0, folder)
+        other = __import__(f"{OTHER}._kernels.integrate", fromlist=["integrate"])
+        print(f"this checkout against {args.revision}: best of {args.rounds} alternating "
+              "chunks, one thread, direct kernel calls")
+        for n in (int(s) for s in args.sizes.split(",")):
+            for beta in (float(b) for b in args.betas.split(",")):
+                tissue, model = warmed(n, beta, args.warmup, args.states)
+                tissue.renumber()
+                steps = max(10, 10 ** 6 // n)
+                ours, mine = stepper(integrate.advance_vectorized, tissue, model, steps)
+                theirs, their = stepper(other.advance_vectorized, tissue, model, steps)
+                try:
+                    ours(), theirs()  # compile, or load the caches
+                except Exception as error:  # noqa: BLE001 - a kernel of other arguments
+                    raise SystemExit(f"{args.revision}'s step kernel does not take this "
+                                     f"version's arguments: {error}") from None
+                best = [np.inf, np.inf]
+                for _ in range(args.rounds):
+                    for k, run in enumerate((ours, theirs)):
+                        start = time.perf_counter()
+                        run()
+                        best[k] = min(best[k], time.perf_counter() - start)
+                same = np.array_equal(mine.positions, their.positions)
+                print(f"N = {n:>6}, beta = {beta:.2f}: {best[0] / steps * 1e6:9.1f} against "
+                      f"{best[1] / steps * 1e6:9.1f} us a step, ratio {best[0] / best[1]:.3f}"
+                      f" (same positions: {same})", flush=True)
+
+
+if __name__ == "__main__":
+    main()
