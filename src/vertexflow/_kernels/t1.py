@@ -686,11 +686,11 @@ def _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, thr
     n = np.int64(0)  # not a literal 0, for which numba would compile _settle once more
     # in a mesh larger than the caches, ask for the far inputs of the candidate some edges
     # ahead (those of its twin, in another cell's stretch of the arrays): no effect on results
-    ahead = PREFETCH_DISTANCE if edges.shape[0] >= PREFETCH_MIN_EDGES else last
+    prefetching = edges.shape[0] >= PREFETCH_MIN_EDGES
     for k in range(first, last):
         decisions[k] = NOT_CANDIDATE
-        if k + ahead < last:
-            g = edges[k + ahead]
+        if prefetching and k + PREFETCH_DISTANCE < last:
+            g = edges[k + PREFETCH_DISTANCE]
             if edge_len[g] < threshold:
                 t = he_twin[g]
                 prefetch(he_prev, t)
