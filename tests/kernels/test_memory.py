@@ -1,4 +1,5 @@
-"""The software prefetch of the trial gathers (``vertexflow._kernels.memory``)."""
+"""The memory helpers of the hot kernels (``vertexflow._kernels.memory``): the row-length
+guards and the software prefetch of the trial gathers."""
 
 import numpy as np
 import pytest
@@ -6,9 +7,39 @@ from numba import njit
 from numba.core.errors import TypingError
 
 import vertexflow as vf
+from vertexflow._kernels.forces import distribute_forces, model_cell_coefficients
+from vertexflow._kernels.geometry import cell_shape_kernel
 from vertexflow._kernels.memory import PREFETCH_MIN_EDGES, prefetch
 from vertexflow._kernels.t1 import NOT_CANDIDATE, trial_decisions
 from vertexflow.physics import T1_RULES
+
+
+def test_kernels_refuse_arrays_of_the_wrong_row_length():
+    """The guards that let LLVM index by shifts are checks: a kernel given an array of
+    another row length raises instead of reading past its rows."""
+    tissue = vf.hexagonal(16, seed=0)
+    model = vf.VertexModel(beta=0.2)
+    g = model.geometry(tissue)
+    c = tissue.n_cells
+    stress, tension = np.zeros((c, 3)), np.zeros(c)
+    model_cell_coefficients(g.area, g.perimeter, g.q_active, model.vector, stress, tension)
+    forces = np.zeros((tissue.n_verts, 2))
+    arguments = (tissue.he_src, tissue.he_tgt, tissue.he_cell, tissue.he_twin, tissue.edges,
+                 g.edge_vec, g.edge_inv)
+    distribute_forces(*arguments, stress, tension, forces)
+    np.testing.assert_allclose(forces, model.forces(tissue), rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="wrong number of columns"):
+        distribute_forces(*arguments, stress, tension, np.zeros((tissue.n_verts, 3)))
+    with pytest.raises(ValueError, match="wrong number of columns"):
+        distribute_forces(*arguments, np.zeros((c, 4)), tension, forces)
+    with pytest.raises(ValueError, match="wrong number of columns"):
+        model_cell_coefficients(g.area, g.perimeter, np.zeros((c, 3)), model.vector, stress,
+                                tension)
+    with pytest.raises(ValueError, match="wrong number of columns"):
+        cell_shape_kernel(tissue.positions, tissue.he_src, tissue.he_next, tissue.cell_he,
+                          tissue.box.vector, 0, False, g.edge_vec, g.edge_len, g.edge_inv,
+                          g.area.copy(), g.perimeter.copy(), np.zeros((c, 3)), g.q_active.copy(),
+                          g.centre.copy())
 
 
 @njit

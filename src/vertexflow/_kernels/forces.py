@@ -9,6 +9,7 @@ from __future__ import annotations
 from numba import njit, uint64
 
 from . import inner_kernel
+from .memory import require_columns
 
 #: Index of each model parameter in the float64 vector the kernels receive.
 K_A, A0, K_P, P0, BETA = range(5)
@@ -28,6 +29,8 @@ def cell_coefficients(area, perimeter, q_active, params, area_stress, tension, c
 def model_cell_coefficients(area, perimeter, q_active, params, area_stress, tension):
     """Fill ``area_stress`` (C, 3) = (xx, xy, yy) of ``K_A (A - A0) I - beta Q`` and
     ``tension`` (C,) = ``K_P (P - P0)`` for the parameter vector ``params``."""
+    require_columns(q_active, 2)
+    require_columns(area_stress, 3)
     for c in range(area.shape[0]):
         cell_coefficients(area, perimeter, q_active, params, area_stress, tension, c)
 
@@ -59,6 +62,9 @@ def distribute_forces(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_in
     with perp(e) = (e_y, -e_x).  This is the per-vertex rule above regrouped: each edge
     enters dA/dr of both its end vertices with perp(e)/2 and dP/dr with -+t.
     """
+    require_columns(edge_vec, 2)
+    require_columns(area_stress, 3)
+    require_columns(forces, 2)
     for i in range(forces.shape[0]):
         forces[i, 0] = 0.0
         forces[i, 1] = 0.0

@@ -16,6 +16,7 @@ from numba import njit, uint64
 
 from . import inner_kernel
 from .box import min_image, wrap
+from .memory import require_columns
 
 @inner_kernel
 def update_edge(positions, he_src, he_tgt, he_twin, h, box, edge_vec, edge_len, edge_inv):
@@ -185,6 +186,11 @@ def cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code, with
     Returns the first cell whose signed area is not positive and finite (inverted,
     degenerate or NaN), or -1; all cells are computed either way.
     """
+    require_columns(positions, 2)
+    require_columns(edge_vec, 2)
+    require_columns(q_edge, 2)
+    require_columns(q_active, 2)
+    require_columns(centre, 2)
     n_cells = cell_he.shape[0]
     bad = -1
     for ci in range(n_cells):

@@ -1,4 +1,11 @@
-"""A software prefetch for the kernels' gathers from large meshes.
+"""Memory access helpers of the hot kernels: row-length guards and a software prefetch.
+
+:func:`require_columns` checks the number of columns of a 2-D array at the top of a
+kernel.  numba indexes ``a[i, j]`` as ``i * a.shape[1] + j`` with the row length loaded
+from the array at run time, an integer multiplication per access; past the check LLVM
+knows the row length and indexes by shifts and addressing modes instead, which takes 7-13 %
+off each of the edge, cell and force passes (about 60 instructions an edge in the force
+pass, 70 without the guards).
 
 :func:`prefetch` asks the processor to bring the cache line of ``array[i]`` (of
 ``array[i, 0]`` for a 2-D array) into its caches, without waiting for it and without any
@@ -16,6 +23,8 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from . import inner_kernel
+
 #: How many entries of ``edges`` ahead the trial gathers prefetch: about ten candidates in
 #: the rhombile and fluid regimes, where a sixth of the edges are candidates.
 PREFETCH_DISTANCE = 64
@@ -24,6 +33,14 @@ PREFETCH_DISTANCE = 64
 #: prefetching gains nothing there and costs 8 % of the trials at 1000 cells; at 10^5
 #: cells it saves 10-20 % of them (measured on a 2.6 GHz Xeon with 4 MB of L2 per core).
 PREFETCH_MIN_EDGES = 30_000
+
+
+@inner_kernel
+def require_columns(array, n):
+    """Raise ``ValueError`` unless the 2-D ``array`` has ``n`` columns (the module's
+    docstring says why the hot kernels call it first)."""
+    if array.shape[1] != n:
+        raise ValueError("a kernel array has the wrong number of columns")
 
 
 @intrinsic

@@ -11,7 +11,7 @@ from . import inline_twins, inner_kernel
 from .box import wrap
 from .forces import A0, BETA, K_A, K_P, P0
 from .geometry import _edge_shape, _inertia_q, update_edge
-from .memory import PREFETCH_DISTANCE, PREFETCH_MIN_EDGES, prefetch
+from .memory import PREFETCH_DISTANCE, PREFETCH_MIN_EDGES, prefetch, require_columns
 
 #: Decorator of the small helpers that index arrays for a trial: numba inlines them.
 _scalar = njit(cache=True, inline="always", error_model="numpy")
@@ -679,6 +679,8 @@ def _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, thr
                   decisions, first, last):
     """:func:`trial_decisions` for the entries ``first <= k < last`` of ``edges``: the
     candidates are gathered :data:`TRIAL_CHUNK` at a time and decided together."""
+    require_columns(edge_vec, 2)
+    require_columns(q_edge, 2)
     inp = np.empty((TRIAL_ROWS, TRIAL_CHUNK))
     keep = np.empty(TRIAL_CHUNK, dtype=np.bool_)
     column_of = np.empty(TRIAL_CHUNK, dtype=np.int64)
@@ -782,6 +784,11 @@ def _t1_sweep_kernel(flip_trials: bool):
         """
         if not flip_trials and trials_by_flipping(rule, shape_code):
             raise ValueError("t1_sweep_in_place cannot test flips by making them; use t1_sweep")
+        require_columns(edge_vec, 2)
+        require_columns(q_edge, 2)
+        require_columns(q_active, 2)
+        require_columns(log_cells, 4)
+        require_columns(log_xy, 2)
         capacity = log_edge.shape[0]
         local = np.empty(N_LOCAL, dtype=np.int64)
         cells = np.empty(4, dtype=np.int64)
