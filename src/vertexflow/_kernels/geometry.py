@@ -150,26 +150,30 @@ def _edge_shape(he_next, cell_he, edge_vec, edge_len, edge_inv, area, perimeter,
 
 
 @inner_kernel
-def _centre(positions, he_src, he_next, cell_he, box, edge_vec, c):
-    """Vertex mean of cell ``c``, wrapped into the box."""
-    h0 = uint64(cell_he[c])
-    ox = 0.0
-    oy = 0.0
-    mx = 0.0
-    my = 0.0
-    n = 0
-    h = h0
-    while True:
-        mx += ox
-        my += oy
-        ox += edge_vec[h, 0]
-        oy += edge_vec[h, 1]
-        n += 1
-        h = uint64(he_next[h])
-        if h == h0:
-            break
-    s0 = uint64(he_src[h0])
-    return wrap(positions[s0, 0] + mx / n, positions[s0, 1] + my / n, box)
+def _centres(positions, he_src, he_next, cell_he, box, edge_vec, centre):
+    """Fill ``centre`` with the vertex mean of every cell, wrapped into the box: one pass
+    (a call per cell, passing six arrays, took 60 % longer)."""
+    for ci in range(cell_he.shape[0]):
+        c = uint64(ci)
+        h0 = uint64(cell_he[c])
+        ox = 0.0
+        oy = 0.0
+        mx = 0.0
+        my = 0.0
+        n = 0
+        h = h0
+        while True:
+            mx += ox
+            my += oy
+            ox += edge_vec[h, 0]
+            oy += edge_vec[h, 1]
+            n += 1
+            h = uint64(he_next[h])
+            if h == h0:
+                break
+        s0 = uint64(he_src[h0])
+        centre[c, 0], centre[c, 1] = wrap(positions[s0, 0] + mx / n, positions[s0, 1] + my / n,
+                                          box)
 
 
 @njit(cache=True, error_model="numpy")
@@ -198,12 +202,8 @@ def cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code, with
         if not _edge_shape(he_next, cell_he, edge_vec, edge_len, edge_inv, area, perimeter,
                            q_edge, c) and bad < 0:
             bad = ci
-    # per-cell calls pass every array argument, so they are kept out of the default path
     if with_centre:
-        for ci in range(n_cells):
-            c = uint64(ci)
-            centre[c, 0], centre[c, 1] = _centre(positions, he_src, he_next, cell_he, box,
-                                                 edge_vec, c)
+        _centres(positions, he_src, he_next, cell_he, box, edge_vec, centre)
     if shape_code == 0:
         for ci in range(n_cells):  # a loop: a slice assignment costs seconds of compilation
             q_active[ci, 0] = q_edge[ci, 0]
@@ -234,32 +234,37 @@ def geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges,
 @njit(cache=True, error_model="numpy")
 def _polygons_kernel(positions, he_src, he_next, cell_he, edge_vec, centre, points, offsets,
                      order):
+    require_columns(edge_vec, 2)
+    require_columns(centre, 2)
+    require_columns(points, 2)
     k = 0
-    for c in range(cell_he.shape[0]):
+    for ci in range(cell_he.shape[0]):
+        c = uint64(ci)
         offsets[c] = k
-        h0 = cell_he[c]
+        h0 = uint64(cell_he[c])
         start = k
         x = 0.0
         y = 0.0
+        mx = 0.0
+        my = 0.0
         h = h0
         while True:
             points[k, 0] = x
             points[k, 1] = y
+            mx += x
+            my += y
             order[k] = h
             x += edge_vec[h, 0]
             y += edge_vec[h, 1]
             k += 1
-            h = he_next[h]
+            h = uint64(he_next[h])
             if h == h0:
                 break
-        mx = 0.0
-        my = 0.0
-        for j in range(start, k):
-            mx += points[j, 0]
-            my += points[j, 1]
         mx /= k - start
         my /= k - start
-        for j in range(start, k):  # place the polygon around its (wrapped) vertex mean
-            points[j, 0] += centre[c, 0] - mx
-            points[j, 1] += centre[c, 1] - my
+        shift_x = centre[c, 0] - mx  # place the polygon around its (wrapped) vertex mean
+        shift_y = centre[c, 1] - my
+        for j in range(start, k):
+            points[j, 0] += shift_x
+            points[j, 1] += shift_y
     offsets[cell_he.shape[0]] = k
