@@ -4,7 +4,8 @@ Timings from separate processes on a shared host vary by 15-20 % at 10^5 cells (
 bandwidth) and by several per cent at 1000, which hides the changes that speed work is
 made of.  This script extracts the other revision's package from git as a second package,
 ``vertexflow_other`` (its absolute imports renamed), and times the step kernel of both
-(``_kernels.integrate.advance_vectorized``, direct calls without Python in between) on
+(``_kernels.integrate.advance_vectorized``, or with ``--threads`` above 1
+``_kernels.parallel.advance_parallel``; direct calls without Python in between) on
 the same warmed-up tissues, chunk for chunk in alternation, keeping the best chunk of
 each.  Both copies follow the same trajectory (a kernel change that keeps the bits
 keeps them equal), so every pair of chunks times the same work.  Timing this checkout
@@ -14,6 +15,7 @@ Usage::
 
     python benchmarks/versus.py HEAD~3                      # N = 1000, beta 0.1, 0.3, 0.45
     python benchmarks/versus.py 012712c --sizes 1000,100000 --states /tmp/vf-states
+    python benchmarks/versus.py HEAD --sizes 100000 --threads 2   # the threaded step kernel
 
 ``--states`` shares the warmed-up tissues of ``step_speed.py``.  The other revision's
 kernel must take the same arguments as this one's (since the T1 memo became an argument).
@@ -31,12 +33,12 @@ import tempfile
 import time
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from step_speed import warmed  # noqa: E402 - the benchmarks folder is the script's own
 
 import vertexflow as vf  # noqa: E402
-from vertexflow._kernels import integrate  # noqa: E402
 from vertexflow.mesh import Geometry  # noqa: E402
 
 OTHER = "vertexflow_other"
@@ -57,20 +59,24 @@ def extract(revision: str, folder: Path) -> Path:
     return package
 
 
-def stepper(kernel, tissue: vf.Tissue, model: vf.VertexModel, steps: int):
-    """A function that advances a copy of ``tissue`` by ``steps`` steps with ``kernel``."""
+def stepper(kernel, tissue: vf.Tissue, model: vf.VertexModel, steps: int, threaded: bool):
+    """A function that advances a copy of ``tissue`` by ``steps`` steps with ``kernel``
+    (the threaded step, which also takes the table of every vertex's outgoing half-edges,
+    if ``threaded``)."""
     t = tissue.copy()
     g = Geometry.empty(t.n_half_edges, t.n_cells)
     box = t.box.vector.copy()
     log = (np.zeros(1 << 16, np.int64), np.zeros((1 << 16, 4), np.int64),
            np.zeros((1 << 16, 2)), np.zeros(1 << 16, np.int64))
     eligible = np.zeros(t.n_half_edges, np.int8)
+    table = ((np.empty(t.n_verts + 1, np.int64), np.empty_like(t.he_src), np.zeros(1, np.int8))
+             if threaded else ())
 
     def run():
         kernel(t.positions, t.he_src, t.he_tgt, t.he_cell, t.he_next, t.he_prev, t.he_twin,
                t.cell_he, t.edges, box, model.vector, model.shape_code, 0.01, 0.0, steps, 2,
                0.01, 0.015, g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge,
-               g.q_active, g.centre, *log, 0, 0, eligible)
+               g.q_active, g.centre, *log, 0, 0, eligible, *table)
 
     return run, t
 
@@ -81,6 +87,8 @@ def main() -> None:
     parser.add_argument("--sizes", default="1000", help="comma-separated N")
     parser.add_argument("--betas", default="0.1,0.3,0.45", help="comma-separated beta")
     parser.add_argument("--rounds", type=int, default=9, help="alternating timed chunks")
+    parser.add_argument("--threads", type=int, default=1,
+                        help="more than 1: the threaded step kernel on that many threads")
     parser.add_argument("--warmup", type=int, default=60_000, help="warm-up steps (N <= 1000)")
     parser.add_argument("--states", type=Path, default=None,
                         help="folder that keeps the warmed-up tissues (as step_speed.py)")
@@ -88,16 +96,21 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         extract(args.revision, Path(folder))
         sys.path.insert(0, folder)
-        other = __import__(f"{OTHER}._kernels.integrate", fromlist=["integrate"])
+        threaded = args.threads > 1
+        name = "parallel" if threaded else "integrate"
+        other = __import__(f"{OTHER}._kernels.{name}", fromlist=[name])
+        here = __import__(f"vertexflow._kernels.{name}", fromlist=[name])
+        kernel = "advance_parallel" if threaded else "advance_vectorized"
+        numba.set_num_threads(args.threads)
         print(f"this checkout against {args.revision}: best of {args.rounds} alternating "
-              "chunks, one thread, direct kernel calls")
+              f"chunks, {args.threads} thread(s), direct calls of {kernel}")
         for n in (int(s) for s in args.sizes.split(",")):
             for beta in (float(b) for b in args.betas.split(",")):
                 tissue, model = warmed(n, beta, args.warmup, args.states)
                 tissue.renumber()
                 steps = max(10, 10 ** 6 // n)
-                ours, mine = stepper(integrate.advance_vectorized, tissue, model, steps)
-                theirs, their = stepper(other.advance_vectorized, tissue, model, steps)
+                ours, mine = stepper(getattr(here, kernel), tissue, model, steps, threaded)
+                theirs, their = stepper(getattr(other, kernel), tissue, model, steps, threaded)
                 try:
                     ours(), theirs()  # compile, or load the caches
                 except Exception as error:  # noqa: BLE001 - a kernel of other arguments

@@ -79,7 +79,8 @@ def test_trials_decided_with_prefetch_equal_those_without():
         decisions = np.empty(edges.shape[0], np.int8)
         trial_decisions(tissue.he_cell, tissue.he_next, tissue.he_prev, tissue.he_twin, edges,
                         np.zeros(tissue.n_half_edges, np.int8), *rule, model.vector, g.edge_vec,
-                        g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge, decisions)
+                        g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge, decisions,
+                        np.empty(edges.shape[0], np.int64))
         return decisions
 
     whole = decide(tissue.edges)

@@ -163,8 +163,8 @@ def test_the_thread_count_is_checked():
 
 @pytest.mark.parametrize("rule", ["lengthening", "energy"])
 def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
-    from vertexflow._kernels.t1 import (KEEP, NO_DECISIONS, REJECT, UNDECIDED, t1_sweep,
-                                        trial_decisions)
+    from vertexflow._kernels.t1 import (KEEP, NO_DECISIONS, NO_SHORT, NOT_CANDIDATE, REJECT,
+                                        UNDECIDED, t1_sweep, trial_decisions)
     from vertexflow.physics import T1_RULES
 
     model = vf.VertexModel(beta=0.3)
@@ -176,19 +176,24 @@ def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
         edges = tissue.edges
         eligible = np.zeros(tissue.n_half_edges, np.int8)
         rule_args = (T1_RULES[rule], 0.15, 0.2)
-        extra = (NO_DECISIONS, NO_DECISIONS)
-        if precomputed == "undecided":  # as the parallel step passes them for untested rules
+        extra = (NO_DECISIONS, NO_DECISIONS, NO_SHORT)
+        if precomputed == "undecided":  # every entry listed, none decided: nothing skipped
             extra = (np.full(edges.shape[0], UNDECIDED, np.int8),
-                     np.zeros(tissue.n_cells, np.int8))
+                     np.zeros(tissue.n_cells, np.int8), np.arange(edges.shape[0]))
         elif precomputed:
             decisions = np.empty(edges.shape[0], np.int8)
-            deciders[precomputed](tissue.he_cell, tissue.he_next, tissue.he_prev,
-                                  tissue.he_twin, edges, eligible, *rule_args, model.vector,
-                                  g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter,
-                                  g.q_edge, decisions)
+            short = np.empty(edges.shape[0], np.int64)
+            n = deciders[precomputed](tissue.he_cell, tissue.he_next, tissue.he_prev,
+                                      tissue.he_twin, edges, eligible, *rule_args, model.vector,
+                                      g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter,
+                                      g.q_edge, decisions, short)
             assert (decisions == KEEP).sum() > 5 and (decisions == REJECT).sum() > 5
+            # the short list: exactly the entries of the edges shorter than the threshold
+            is_short = g.edge_len[edges] < rule_args[1]
+            np.testing.assert_array_equal(short[:n], np.flatnonzero(is_short))
+            assert np.all(decisions[~is_short] == NOT_CANDIDATE)
             touched = np.zeros(tissue.n_cells, np.int8)
-            extra = (decisions, touched)
+            extra = (decisions, touched, short[:n])
         log = (np.zeros(1000, np.int64), np.zeros((1000, 4), np.int64), np.zeros((1000, 2)),
                np.zeros(1000, np.int64))
         n, bad = t1_sweep(tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_cell,
@@ -203,3 +208,33 @@ def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
     for other in results[1:]:
         for a, b in zip(results[0], other):
             assert np.array_equal(a, b)
+
+
+def test_threaded_trials_list_and_decide_the_short_edges_of_many_blocks_as_one_thread():
+    """``trial_decisions_parallel`` lists the short edges block by block on threads and
+    moves the lists to the front: over a mesh of several blocks its list, decisions and
+    eligibility memo equal those of the one-thread ``trial_decisions``."""
+    from vertexflow._kernels.t1 import NOT_CANDIDATE, trial_decisions
+    from vertexflow.physics import T1_RULES
+
+    tissue = vf.voronoi(9000, seed=8)
+    edges = tissue.edges
+    assert edges.shape[0] > 3 * parallel.SHORT_BLOCK
+    model = vf.VertexModel(beta=0.3)
+    g = model.geometry(tissue)
+    threshold = 0.2
+    results = []
+    for decide in (trial_decisions, parallel.trial_decisions_parallel):
+        decisions = np.empty(edges.shape[0], np.int8)
+        short = np.full(edges.shape[0], -7, np.int64)
+        eligible = np.zeros(tissue.n_half_edges, np.int8)
+        n = decide(tissue.he_cell, tissue.he_next, tissue.he_prev, tissue.he_twin, edges,
+                   eligible, T1_RULES["lengthening"], threshold, 1.5 * threshold, model.vector,
+                   g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge,
+                   decisions, short)
+        results.append((short[:n].copy(), decisions, eligible))
+    is_short = g.edge_len[edges] < threshold
+    np.testing.assert_array_equal(results[0][0], np.flatnonzero(is_short))
+    assert is_short.sum() > 100 and np.all(results[0][1][~is_short] == NOT_CANDIDATE)
+    for a, b in zip(*results):
+        np.testing.assert_array_equal(a, b)

@@ -72,6 +72,7 @@ def _advance_kernel(vectorized_trials: bool, flip_trials: bool):
         # in place); empty arrays: the sweep decides them itself, one by one
         decided = vectorized_trials and trials_in_place(t1_rule, shape_code)
         decisions = np.empty(edges.shape[0] if decided else 0, dtype=np.int8)
+        short = np.empty(edges.shape[0] if decided else 0, dtype=np.int64)
         touched = np.zeros(cell_he.shape[0] if decided else 0, dtype=np.int8)
         area_stress = np.empty((cell_he.shape[0], 3))
         tension = np.empty(cell_he.shape[0])
@@ -85,11 +86,14 @@ def _advance_kernel(vectorized_trials: bool, flip_trials: bool):
             if bad >= 0:
                 return k, BAD_CELL, bad, n_logged
             if n_short > 0:
+                n_listed = 0  # the short entries the sweep visits until its first flip
                 if vectorized_trials:  # a constant: advance compiles no trial loop
                     if decided:
-                        trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible,
-                                        t1_rule, t1_threshold, t1_new_length, params, edge_vec,
-                                        edge_len, edge_inv, area, perimeter, q_edge, decisions)
+                        n_listed = trial_decisions(he_cell, he_next, he_prev, he_twin, edges,
+                                                   eligible, t1_rule, t1_threshold,
+                                                   t1_new_length, params, edge_vec, edge_len,
+                                                   edge_inv, area, perimeter, q_edge,
+                                                   decisions, short)
                 # a constant picks the sweep (the closure holds no kernel: numba keys its
                 # cache on a pickle of the closure, which would differ from run to run)
                 if flip_trials:
@@ -99,7 +103,7 @@ def _advance_kernel(vectorized_trials: bool, flip_trials: bool):
                                              shape_code, edge_vec, edge_len, edge_inv, area,
                                              perimeter, q_edge, q_active, log_edge, log_cells,
                                              log_xy, log_step, n_logged, first_step + k,
-                                             decisions, touched)
+                                             decisions, touched, short[:n_listed])
                 else:
                     n_logged, bad = t1_sweep_in_place(positions, he_src, he_tgt, he_cell,
                                                       he_next, he_prev, he_twin, cell_he, edges,
@@ -108,7 +112,8 @@ def _advance_kernel(vectorized_trials: bool, flip_trials: bool):
                                                       edge_vec, edge_len, edge_inv, area,
                                                       perimeter, q_edge, q_active, log_edge,
                                                       log_cells, log_xy, log_step, n_logged,
-                                                      first_step + k, decisions, touched)
+                                                      first_step + k, decisions, touched,
+                                                      short[:n_listed])
                 if bad >= 0:
                     return k, BAD_CELL, bad, n_logged
             model_cell_coefficients(area, perimeter, q_active, params, area_stress, tension)

@@ -25,9 +25,10 @@ from numba.extending import intrinsic
 
 from . import inner_kernel
 
-#: How many entries of ``edges`` ahead the trial gathers prefetch: about ten candidates in
-#: the rhombile and fluid regimes, where a sixth of the edges are candidates.
-PREFETCH_DISTANCE = 64
+#: How many short edges ahead the trial gathers prefetch (the 64 edges of the fifth
+#: session's scan over all edges: a sixth of them are short in the rhombile and fluid
+#: regimes).
+PREFETCH_DISTANCE = 12
 
 #: Meshes of fewer edges (3 * 10^4: about 10^4 cells) fit the caches the trials read from:
 #: prefetching gains nothing there and costs 8 % of the trials at 1000 cells; at 10^5

@@ -40,7 +40,7 @@ from .forces import edge_force
 from .geometry import _inertia_q
 from .integrate import BAD_CELL, LOG_FULL, OK
 from .memory import require_columns
-from .t1 import UNDECIDED, _decide_block, t1_sweep, trials_in_place
+from .t1 import _decide_block, short_entries, t1_sweep, trials_in_place
 
 # numba inlines these into the parallel loops (LLVM does not inline calls there, and a
 # call per edge or cell passing arrays costs more than the work); the edge's twin calls
@@ -204,24 +204,47 @@ def forces_parallel(he_cell, he_twin, edges, edge_vec, edge_inv, vert_start, ver
             positions[i, 0] += strain_step * positions[i, 1]
 
 
-#: Entries of ``edges`` per block of :func:`trial_decisions_parallel` (a few hundred
-#: candidates in the rhombile and fluid regimes, a few chunks of trials).
-TRIAL_BLOCK = 4096
+#: Entries of ``edges`` per block of the listing of the short edges in
+#: :func:`trial_decisions_parallel`.
+SHORT_BLOCK = 8192
+
+#: Short edges per block of the trials of :func:`trial_decisions_parallel` (a few chunks of
+#: trials; the 4096 edges of a block of the fifth session held about 700 in the rhombile
+#: regime).
+TRIAL_BLOCK = 512
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def trial_decisions_parallel(he_cell, he_next, he_prev, he_twin, edges, eligible, rule,
                              threshold, new_length, params, edge_vec, edge_len, edge_inv, area,
-                             perimeter, q_edge, decisions):
-    """:func:`~vertexflow._kernels.t1.trial_decisions` (same arguments) on threads, one
-    block of :data:`TRIAL_BLOCK` edges per iteration: every decision and every entry of
-    the eligibility memo is written by the iteration of its edge, so the result does not
-    depend on the blocks or threads."""
-    n_blocks = (edges.shape[0] + TRIAL_BLOCK - 1) // TRIAL_BLOCK
+                             perimeter, q_edge, decisions, short):
+    """:func:`~vertexflow._kernels.t1.trial_decisions` (same arguments, same return) on
+    threads.  Every block of :data:`SHORT_BLOCK` entries lists its short edges
+    (:func:`~vertexflow._kernels.t1.short_entries`) in its own stretch of ``short``, which
+    one serial pass then moves to the front in order (listing on one thread made the
+    threaded step at 10^5 cells 2-3 % slower); then one block of :data:`TRIAL_BLOCK` short
+    edges is decided per iteration.  Every decision and every entry of the eligibility memo
+    is written by the iteration of its edge, so the result does not depend on the blocks
+    or threads."""
+    n_lists = (edges.shape[0] + SHORT_BLOCK - 1) // SHORT_BLOCK
+    counts = np.empty(n_lists, dtype=np.int64)
+    for b in prange(n_lists):
+        lo = b * SHORT_BLOCK
+        hi = min(lo + SHORT_BLOCK, edges.shape[0])
+        counts[b] = short_entries(edges[lo:hi], edge_len, threshold, decisions[lo:hi],
+                                  short[lo:hi])
+    n = 0
+    for b in range(n_lists):  # to the front: every entry moves down or stays
+        lo = b * SHORT_BLOCK
+        for i in range(counts[b]):
+            short[n] = short[lo + i] + lo
+            n += 1
+    n_blocks = (n + TRIAL_BLOCK - 1) // TRIAL_BLOCK
     for b in prange(n_blocks):
-        _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, threshold,
-                      new_length, params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
-                      decisions, b * TRIAL_BLOCK, min((b + 1) * TRIAL_BLOCK, edges.shape[0]))
+        _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, new_length,
+                      params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, decisions,
+                      short, b * TRIAL_BLOCK, min((b + 1) * TRIAL_BLOCK, n))
+    return n
 
 
 @njit(cache=True, error_model="numpy")
@@ -239,9 +262,10 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
     area_stress = np.empty((cell_he.shape[0], 3))
     tension = np.empty(cell_he.shape[0])
     pull = np.empty((he_src.shape[0], 2))
-    decisions = np.empty(edges.shape[0], dtype=np.int8)
-    touched = np.zeros(cell_he.shape[0], dtype=np.int8)
     trials = trials_in_place(t1_rule, shape_code)
+    decisions = np.empty(edges.shape[0] if trials else 0, dtype=np.int8)
+    short = np.empty(edges.shape[0] if trials else 0, dtype=np.int64)
+    touched = np.zeros(cell_he.shape[0], dtype=np.int8)
     if table_ready[0] == 0:
         outgoing_half_edges(he_src, he_twin, edges, vert_start, vert_out)
         table_ready[0] = 1
@@ -254,18 +278,19 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
             return k, BAD_CELL, bad, n_logged
         if n_short > 0:
             n_before = n_logged
-            if trials:
-                trial_decisions_parallel(he_cell, he_next, he_prev, he_twin, edges, eligible,
-                                         t1_rule, t1_threshold, t1_new_length, params, edge_vec,
-                                         edge_len, edge_inv, area, perimeter, q_edge, decisions)
-            else:
-                decisions[:] = UNDECIDED
+            n_listed = 0  # the short entries the sweep visits until its first flip
+            if trials:  # else no decisions: the sweep tests every short edge itself
+                n_listed = trial_decisions_parallel(he_cell, he_next, he_prev, he_twin, edges,
+                                                    eligible, t1_rule, t1_threshold,
+                                                    t1_new_length, params, edge_vec, edge_len,
+                                                    edge_inv, area, perimeter, q_edge,
+                                                    decisions, short)
             n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev,
                                      he_twin, cell_he, edges, eligible, box, t1_rule,
                                      t1_threshold, t1_new_length, params, shape_code, edge_vec,
                                      edge_len, edge_inv, area, perimeter, q_edge, q_active,
                                      log_edge, log_cells, log_xy, log_step, n_logged,
-                                     first_step + k, decisions, touched)
+                                     first_step + k, decisions, touched, short[:n_listed])
             if n_logged > n_before:  # flips change which half-edges leave their vertices
                 update_outgoing(he_src, he_prev, he_twin, log_edge[n_before:n_logged],
                                 vert_start, vert_out)

@@ -218,6 +218,9 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
 #: decided beforehand (kernels allocate their own empty array).
 NO_DECISIONS = np.zeros(0, dtype=np.int8)
 
+#: ``short`` of such a :func:`t1_sweep`.
+NO_SHORT = np.zeros(0, dtype=np.int64)
+
 #: Entries of the ``decisions`` of :func:`t1_sweep`: a trial decided to keep the flip or
 #: to reject it, no trial was made, or the edge was found no candidate (not short, or not
 #: eligible).
@@ -674,11 +677,27 @@ def _settle(rule, new_length, inv_length, params, inp, n, keep, column_of, decis
 
 
 @inner_kernel
-def _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, threshold,
-                  new_length, params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
-                  decisions, first, last):
-    """:func:`trial_decisions` for the entries ``first <= k < last`` of ``edges``: the
-    candidates are gathered :data:`TRIAL_CHUNK` at a time and decided together."""
+def short_entries(edges, edge_len, threshold, decisions, short):
+    """Write to ``short[:n]`` the entries k of ``edges`` whose edge is shorter than
+    ``threshold``, in increasing order, and mark every entry of ``decisions``
+    ``NOT_CANDIDATE``; return n.  One branch-free pass: the trials and the sweep then visit
+    the few hundred short edges of a rhombile 1000-cell tissue instead of testing all 3000
+    (a branch that mispredicts at every short edge)."""
+    n = 0
+    for k in range(edges.shape[0]):
+        decisions[k] = NOT_CANDIDATE
+        short[n] = k
+        n += edge_len[edges[k]] < threshold
+    return n
+
+
+@inner_kernel
+def _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, new_length,
+                  params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, decisions,
+                  short, first, last):
+    """:func:`trial_decisions` for the short entries ``short[first:last]`` of ``edges``
+    (:func:`short_entries`): the candidates among them are gathered :data:`TRIAL_CHUNK` at
+    a time and decided together."""
     require_columns(edge_vec, 2)
     require_columns(q_edge, 2)
     inp = np.empty((TRIAL_ROWS, TRIAL_CHUNK))
@@ -686,24 +705,21 @@ def _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, thr
     column_of = np.empty(TRIAL_CHUNK, dtype=np.int64)
     inv_length = 1.0 / new_length
     n = np.int64(0)  # not a literal 0, for which numba would compile _settle once more
-    # in a mesh larger than the caches, ask for the far inputs of the candidate some edges
-    # ahead (those of its twin, in another cell's stretch of the arrays): no effect on results
+    # in a mesh larger than the caches, ask for the far inputs of the candidate some short
+    # edges ahead (those of its twin, in another cell's stretch of the arrays): no effect on
+    # results
     prefetching = edges.shape[0] >= PREFETCH_MIN_EDGES
-    for k in range(first, last):
-        decisions[k] = NOT_CANDIDATE
-        if prefetching and k + PREFETCH_DISTANCE < last:
-            g = edges[k + PREFETCH_DISTANCE]
-            if edge_len[g] < threshold:
-                t = he_twin[g]
-                prefetch(he_prev, t)
-                prefetch(he_next, t)
-                prefetch(he_cell, t)
-                prefetch(edge_vec, t)
-                prefetch(edge_len, t)
-                prefetch(edge_inv, t)
+    for j in range(first, last):
+        if prefetching and j + PREFETCH_DISTANCE < last:
+            t = he_twin[edges[short[j + PREFETCH_DISTANCE]]]
+            prefetch(he_prev, t)
+            prefetch(he_next, t)
+            prefetch(he_cell, t)
+            prefetch(edge_vec, t)
+            prefetch(edge_len, t)
+            prefetch(edge_inv, t)
+        k = short[j]
         h = edges[k]
-        if edge_len[h] >= threshold:
-            continue
         # the memo as t1_sweep keeps it, written out: in an inlined helper, the call in a
         # branch keeps numba's reference counting (the sweep ran a quarter slower)
         if eligible[h] == UNKNOWN:
@@ -725,17 +741,21 @@ def _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, thr
 @njit(cache=True, error_model="numpy")
 def trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, threshold,
                     new_length, params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
-                    decisions):
+                    decisions, short):
     """Fill ``decisions`` (int8, one per entry of ``edges``) with the trial of every
     eligible edge shorter than ``threshold`` on the current state (``KEEP`` or
     ``REJECT``; ``NOT_CANDIDATE`` for the others) for ``rule`` (lengthening or energy)
-    and the edge shape tensor; fills the eligibility memo as :func:`t1_sweep` does.
-    :func:`t1_sweep` then uses them wherever no flip has changed the candidate's cells.
-    The one-thread form of :func:`~vertexflow._kernels.parallel.trial_decisions_parallel`;
+    and the edge shape tensor, and ``short`` (int64, as long as ``edges``) with the short
+    entries (:func:`short_entries`); fills the eligibility memo as :func:`t1_sweep` does;
+    returns the number n of short entries.  :func:`t1_sweep`, given ``short[:n]``, then
+    uses the decisions wherever no flip has changed the candidate's cells.  The one-thread
+    form of :func:`~vertexflow._kernels.parallel.trial_decisions_parallel`;
     :func:`~vertexflow._kernels.integrate.advance_vectorized` calls it before every sweep."""
-    _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, threshold,
-                  new_length, params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
-                  decisions, np.int64(0), edges.shape[0])
+    n = short_entries(edges, edge_len, threshold, decisions, short)
+    _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, new_length,
+                  params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, decisions,
+                  short, np.int64(0), n)
+    return n
 
 
 def _t1_sweep_kernel(flip_trials: bool):
@@ -749,7 +769,8 @@ def _t1_sweep_kernel(flip_trials: bool):
     def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
                  eligible, box, rule, threshold, new_length, params, shape_code,
                  edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
-                 log_edge, log_cells, log_xy, log_step, n_logged, step, decisions, touched):
+                 log_edge, log_cells, log_xy, log_step, n_logged, step, decisions, touched,
+                 short):
         """Apply the T1 ``rule`` (a code of :data:`T1_RULES`) to every eligible edge shorter
         than ``threshold``; append each flip made to the log, with the time step ``step``.
 
@@ -778,9 +799,13 @@ def _t1_sweep_kernel(flip_trials: bool):
         (``touched``, int8 per cell, all zero on entry and on return): every input of the
         trial (the five edge vectors at h, the four cells, the links of h) belongs to those
         cells, so the decision is the one the sweep would compute, and the sweep is the same
-        bit for bit with or without them.  Until the sweep's first flip, every edge without a
-        decision to keep is passed over at once (the mesh is the one decided on), which
-        makes the serial sweep of a large tissue little more than a scan of ``decisions``.
+        bit for bit with or without them.  Until the sweep's first flip, the sweep visits only
+        the entries of ``short`` (int64: with decisions, the entries of ``edges`` whose edge
+        was short when they were decided, in increasing order, :func:`trial_decisions`;
+        every other entry must be ``NOT_CANDIDATE``) and passes over those without a decision
+        to keep at once (the mesh is the one decided on); after it, every later entry of
+        ``edges``.  So the serial sweep of a large tissue with few flips is little more than
+        a pass over its short edges.
         """
         if not flip_trials and trials_by_flipping(rule, shape_code):
             raise ValueError("t1_sweep_in_place cannot test flips by making them; use t1_sweep")
@@ -803,12 +828,22 @@ def _t1_sweep_kernel(flip_trials: bool):
         n_start = n_logged
         precomputed = decisions.shape[0] > 0
         in_place = trials_in_place(rule, shape_code)
-        for k in range(edges.shape[0]):
+        j = 0  # the next entry of short, while no flip is made
+        k = -1
+        while True:
             if n_logged >= capacity:
                 break
-            if precomputed and n_logged == n_start and (decisions[k] == REJECT
-                                                        or decisions[k] == NOT_CANDIDATE):
-                continue  # no flip yet: the mesh is the one decided on
+            if precomputed and n_logged == n_start:  # no flip yet: the mesh decided on
+                if j == short.shape[0]:
+                    break
+                k = short[j]
+                j += 1
+                if decisions[k] == REJECT or decisions[k] == NOT_CANDIDATE:
+                    continue
+            else:
+                k += 1
+                if k == edges.shape[0]:
+                    break
             h = edges[k]
             if edge_len[h] >= threshold:
                 continue

@@ -54,8 +54,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._kernels.t1 import (DOUBLE, ENERGY, FIXED, LENGTHENING, LOG_CELLS, NO_DECISIONS, can_flip,
-                           flip_edge, t1_cells, t1_sweep)
+from .._kernels.t1 import (DOUBLE, ENERGY, FIXED, LENGTHENING, LOG_CELLS, NO_DECISIONS, NO_SHORT,
+                           can_flip, flip_edge, t1_cells, t1_sweep)
 from ..defaults import DEFAULT_T1_RULE, T1_NEW_LENGTH_FACTOR, T1_THRESHOLD
 from ..errors import ParameterError
 from ..mesh.tissue import INDEX
@@ -175,7 +175,7 @@ def apply_t1_rule(tissue, model, rule: str = DEFAULT_T1_RULE, threshold: float =
                     model.vector, model.shape_code, geom.edge_vec, geom.edge_len, geom.edge_inv,
                     geom.area, geom.perimeter, geom.q_edge, geom.q_active,
                     log_edge, log_cells, log_xy, np.zeros(capacity, dtype=np.int64), 0, 0,
-                    NO_DECISIONS, NO_DECISIONS)
+                    NO_DECISIONS, NO_DECISIONS, NO_SHORT)
     return log_cells[:n].copy()
 
 
