@@ -87,3 +87,25 @@ def test_trials_decided_with_prefetch_equal_those_without():
     parts = np.concatenate([decide(part) for part in np.array_split(tissue.edges, 10)])
     np.testing.assert_array_equal(whole, parts)
     assert (whole != NOT_CANDIDATE).sum() > 1000  # many trials, prefetched ahead
+
+
+def test_the_edge_pass_with_prefetch_equals_the_pass_without():
+    """The edge pass prefetches in meshes of at least EDGE_PREFETCH_MIN_EDGES edges: its
+    vectors, lengths and inverse lengths there equal those of the same edges passed in
+    parts too small to prefetch."""
+    from vertexflow._kernels.geometry import edge_vectors_kernel
+    from vertexflow._kernels.memory import EDGE_PREFETCH_MIN_EDGES
+
+    tissue = vf.hexagonal(34_000, noise=0.2, seed=3)
+    assert tissue.edges.shape[0] >= EDGE_PREFETCH_MIN_EDGES
+    h = tissue.n_half_edges
+    results = []
+    for parts in (1, 4):
+        out = (np.full((h, 2), np.nan), np.full(h, np.nan), np.full(h, np.nan))
+        n_short = sum(edge_vectors_kernel(tissue.positions, tissue.he_src, tissue.he_tgt,
+                                          tissue.he_twin, part, tissue.box.vector, *out, 0.5)
+                      for part in np.array_split(tissue.edges, parts))
+        results.append((n_short, *out))
+    assert not np.isnan(results[0][1]).any() and results[0][0] > 0
+    for a, b in zip(*results):
+        np.testing.assert_array_equal(a, b)

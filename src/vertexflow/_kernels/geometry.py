@@ -16,7 +16,7 @@ from numba import njit, uint64
 
 from . import inner_kernel
 from .box import min_image, wrap
-from .memory import require_columns
+from .memory import EDGE_PREFETCH_DISTANCE, EDGE_PREFETCH_MIN_EDGES, prefetch, require_columns
 
 @inner_kernel
 def update_edge(positions, he_src, he_tgt, he_twin, h, box, edge_vec, edge_len, edge_inv):
@@ -48,9 +48,22 @@ def edge_vectors_kernel(positions, he_src, he_tgt, he_twin, edges, box,
     opposite vector.  One pass over edges, so each square root is taken once.  Returns
     the number of edges shorter than ``short`` (the T1 threshold; 0 counts none), so
     that the time step skips the T1 sweep when there is nothing to flip.
+
+    In a mesh of at least ``EDGE_PREFETCH_MIN_EDGES`` edges, the lines of the twin's entries
+    and of the target vertex are asked for ``EDGE_PREFETCH_DISTANCE`` edges ahead
+    (:func:`~vertexflow._kernels.memory.prefetch`; no effect on the results).
     """
     n_short = 0
-    for k in range(edges.shape[0]):
+    last = edges.shape[0]
+    prefetching = last >= EDGE_PREFETCH_MIN_EDGES
+    for k in range(last):
+        if prefetching and k + EDGE_PREFETCH_DISTANCE < last:
+            g = edges[k + EDGE_PREFETCH_DISTANCE]
+            t = he_twin[g]
+            prefetch(edge_vec, t)
+            prefetch(edge_len, t)
+            prefetch(edge_inv, t)
+            prefetch(positions, he_tgt[g])
         if update_edge(positions, he_src, he_tgt, he_twin, uint64(edges[k]), box,
                        edge_vec, edge_len, edge_inv) < short:
             n_short += 1

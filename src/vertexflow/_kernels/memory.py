@@ -3,17 +3,19 @@
 :func:`require_columns` checks the number of columns of a 2-D array at the top of a
 kernel.  numba indexes ``a[i, j]`` as ``i * a.shape[1] + j`` with the row length loaded
 from the array at run time, an integer multiplication per access; past the check LLVM
-knows the row length and indexes by shifts and addressing modes instead, which takes 7-13 %
-off each of the edge, cell and force passes (about 60 instructions an edge in the force
-pass, 70 without the guards).
+knows the row length and indexes by shifts and addressing modes instead, which takes 11-40 %
+off the cell pass, the stress coefficients and the force pass (about 58 instructions an edge
+in the force pass, 70 without the guard).  The edge pass and the Euler loop, which got
+slower with one, have none.
 
 :func:`prefetch` asks the processor to bring the cache line of ``array[i]`` (of
 ``array[i, 0]`` for a 2-D array) into its caches, without waiting for it and without any
 effect on the results: LLVM's ``llvm.prefetch`` intrinsic, which targets without such an
-instruction drop.  The T1 trials gather their inputs from far apart in the mesh (the twin
-of a candidate edge lies in another cell's stretch of the half-edge arrays); in a tissue too
-large for the caches each such gather waits for memory, and asking for it a few dozen
-edges ahead lets those waits overlap (:data:`PREFETCH_MIN_EDGES`).
+instruction drop.  The edge pass stores to the twin of every edge and the T1 trials gather
+their inputs from it, which lies in another cell's stretch of the half-edge arrays, and the
+edge pass reads the target vertex; in a tissue too large for the caches each such access
+waits for memory, and asking for it some edges ahead lets those waits overlap
+(:data:`PREFETCH_MIN_EDGES`).
 """
 
 from __future__ import annotations
@@ -28,7 +30,15 @@ from . import inner_kernel
 #: How many short edges ahead the trial gathers prefetch (the 64 edges of the fifth
 #: session's scan over all edges: a sixth of them are short in the rhombile and fluid
 #: regimes).
-PREFETCH_DISTANCE = 12
+TRIAL_PREFETCH_DISTANCE = 12
+
+#: How many edges ahead the edge pass prefetches the twin's entries and the target vertex
+#: (its stores to the twin and its gather of the target are the passes' far accesses).
+EDGE_PREFETCH_DISTANCE = 32
+
+#: The edge pass prefetches in meshes of at least this many edges (about 3 * 10^4 cells):
+#: the one-thread step at 10^5 cells ran 1-5 % faster with it, at 10^4 cells 6 % slower.
+EDGE_PREFETCH_MIN_EDGES = 100_000
 
 #: Meshes of fewer edges (3 * 10^4: about 10^4 cells) fit the caches the trials read from:
 #: prefetching gains nothing there and costs 8 % of the trials at 1000 cells; at 10^5

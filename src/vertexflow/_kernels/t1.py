@@ -11,7 +11,7 @@ from . import inline_twins, inner_kernel
 from .box import wrap
 from .forces import A0, BETA, K_A, K_P, P0
 from .geometry import _edge_shape, _inertia_q, update_edge
-from .memory import PREFETCH_DISTANCE, PREFETCH_MIN_EDGES, prefetch, require_columns
+from .memory import TRIAL_PREFETCH_DISTANCE, PREFETCH_MIN_EDGES, prefetch, require_columns
 
 #: Decorator of the small helpers that index arrays for a trial: numba inlines them.
 _scalar = njit(cache=True, inline="always", error_model="numpy")
@@ -710,8 +710,8 @@ def _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, new
     # results
     prefetching = edges.shape[0] >= PREFETCH_MIN_EDGES
     for j in range(first, last):
-        if prefetching and j + PREFETCH_DISTANCE < last:
-            t = he_twin[edges[short[j + PREFETCH_DISTANCE]]]
+        if prefetching and j + TRIAL_PREFETCH_DISTANCE < last:
+            t = he_twin[edges[short[j + TRIAL_PREFETCH_DISTANCE]]]
             prefetch(he_prev, t)
             prefetch(he_next, t)
             prefetch(he_cell, t)
