@@ -238,3 +238,8 @@ def test_threaded_trials_list_and_decide_the_short_edges_of_many_blocks_as_one_t
     assert is_short.sum() > 100 and np.all(results[0][1][~is_short] == NOT_CANDIDATE)
     for a, b in zip(*results):
         np.testing.assert_array_equal(a, b)
+    with pytest.raises(ValueError, match="one entry per entry of edges"):
+        trial_decisions(tissue.he_cell, tissue.he_next, tissue.he_prev, tissue.he_twin, edges,
+                        eligible, T1_RULES["lengthening"], threshold, 1.5 * threshold,
+                        model.vector, g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter,
+                        g.q_edge, decisions, short[:-1])

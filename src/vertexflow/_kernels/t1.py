@@ -682,7 +682,11 @@ def short_entries(edges, edge_len, threshold, decisions, short):
     ``threshold``, in increasing order, and mark every entry of ``decisions``
     ``NOT_CANDIDATE``; return n.  One branch-free pass: the trials and the sweep then visit
     the few hundred short edges of a rhombile 1000-cell tissue instead of testing all 3000
-    (a branch that mispredicts at every short edge)."""
+    (a branch that mispredicts at every short edge).  Raises ``ValueError`` unless
+    ``decisions`` and ``short`` have an entry per entry of ``edges`` (the pass stores to
+    ``short[n]`` for every edge, short or not)."""
+    if decisions.shape[0] != edges.shape[0] or short.shape[0] < edges.shape[0]:
+        raise ValueError("decisions and short need one entry per entry of edges")
     n = 0
     for k in range(edges.shape[0]):
         decisions[k] = NOT_CANDIDATE
