@@ -39,6 +39,7 @@ import numpy as np
 from step_speed import warmed  # noqa: E402 - the benchmarks folder is the script's own
 
 import vertexflow as vf  # noqa: E402
+from vertexflow import defaults  # noqa: E402
 from vertexflow.mesh import Geometry  # noqa: E402
 
 OTHER = "vertexflow_other"
@@ -101,16 +102,24 @@ def main() -> None:
         other = __import__(f"{OTHER}._kernels.{name}", fromlist=[name])
         here = __import__(f"vertexflow._kernels.{name}", fromlist=[name])
         kernel = "advance_parallel" if threaded else "advance_vectorized"
+        renumbers = (__import__("vertexflow._kernels.order", fromlist=["order"]).renumber_kernel,
+                     __import__(f"{OTHER}._kernels.order", fromlist=["order"]).renumber_kernel)
         numba.set_num_threads(args.threads)
         print(f"this checkout against {args.revision}: best of {args.rounds} alternating "
               f"chunks, {args.threads} thread(s), direct calls of {kernel}")
         for n in (int(s) for s in args.sizes.split(",")):
             for beta in (float(b) for b in args.betas.split(",")):
                 tissue, model = warmed(n, beta, args.warmup, args.states)
-                tissue.renumber()
                 steps = max(10, 10 ** 6 // n)
-                ours, mine = stepper(getattr(here, kernel), tissue, model, steps, threaded)
-                theirs, their = stepper(getattr(other, kernel), tissue, model, steps, threaded)
+                # each version's memory order, as its runs of >= RENUMBER_MIN_CELLS keep it
+                layouts = [tissue.copy(), tissue.copy()]
+                for renumber, t in zip(renumbers, layouts):
+                    if n >= defaults.RENUMBER_MIN_CELLS:
+                        renumber(t.positions, t.he_src, t.he_tgt, t.he_cell, t.he_next, t.he_prev,
+                                 t.he_twin, t.cell_he)
+                ours, mine = stepper(getattr(here, kernel), layouts[0], model, steps, threaded)
+                theirs, their = stepper(getattr(other, kernel), layouts[1], model, steps,
+                                        threaded)
                 try:
                     ours(), theirs()  # compile, or load the caches
                 except Exception as error:  # noqa: BLE001 - a kernel of other arguments
@@ -122,7 +131,8 @@ def main() -> None:
                         start = time.perf_counter()
                         run()
                         best[k] = min(best[k], time.perf_counter() - start)
-                same = np.array_equal(mine.positions, their.positions)
+                same = np.array_equal(*(t.positions[np.lexsort(t.positions.T)]
+                                        for t in (mine, their)))  # in either vertex order
                 print(f"N = {n:>6}, beta = {beta:.2f}: {best[0] / steps * 1e6:9.1f} against "
                       f"{best[1] / steps * 1e6:9.1f} us a step, ratio {best[0] / best[1]:.3f}"
                       f" (same positions: {same})", flush=True)

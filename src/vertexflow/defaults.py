@@ -144,7 +144,8 @@ VECTORIZED_TRIALS_MIN_CELLS = 1000
 #: default the number of cores).
 THREADS = 0
 #: Tissues of at least this many cells have their half-edges and vertices renumbered
-#: into cell order (:mod:`vertexflow._kernels.order`) at every record step that is a
+#: into an order that follows the cells, with twin half-edges side by side
+#: (:mod:`vertexflow._kernels.order`) at every record step that is a
 #: multiple of RENUMBER_EVERY (and at the start of a run at such a step).
 RENUMBER_MIN_CELLS = 10_000
 RENUMBER_EVERY = 10_000

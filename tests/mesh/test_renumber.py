@@ -1,5 +1,6 @@
 """Renumbering half-edges and vertices into cell order (Tissue.renumber): the same tissue
-under new numbers, canonical, and runs that renumber resume bit for bit."""
+under new numbers, each edge's half-edges a pair 2k, 2k + 1, canonical, and runs that
+renumber resume bit for bit."""
 
 import numpy as np
 import pytest
@@ -37,11 +38,20 @@ def test_renumbering_keeps_the_tissue_and_puts_it_in_cell_order(make):
     after = model.forces(tissue)
     for p, f in zip(tissue.positions, after):  # every vertex moved with its force
         np.testing.assert_allclose(f, by_position[tuple(p)], rtol=0, atol=1e-14)
-    inner = tissue.he_cell >= 0
-    # the half-edges of cell c are one block, cells in order, the boundary last
-    assert np.all(np.diff(tissue.he_cell[inner]) >= 0) and np.all(inner[:inner.sum()])
-    assert np.array_equal(tissue.cell_he, np.searchsorted(tissue.he_cell[inner],
-                                                          np.arange(tissue.n_cells)))
+    h = np.arange(tissue.n_half_edges)
+    assert np.array_equal(tissue.he_twin, h ^ 1)  # an edge's half-edges are 2k and 2k + 1
+    # edges numbered in the order of the first cell that borders them (the boundary of a
+    # free sheet has cell -1), and within a cell in the order of its walk from cell_he
+    cells = tissue.he_cell.astype(np.int64)
+    owner = np.where(cells < 0, tissue.n_cells, cells).reshape(-1, 2).min(axis=1)
+    assert np.all(np.diff(owner) >= 0)
+    for c in range(tissue.n_cells):
+        walk = [int(tissue.cell_he[c])]
+        while int(tissue.he_next[walk[-1]]) != walk[0]:
+            walk.append(int(tissue.he_next[walk[-1]]))
+        assert walk[0] == min(walk)  # the walk starts at the cell's smallest half-edge
+        own = [g for g in walk if owner[g // 2] == c]
+        assert own == sorted(own)
     # vertices numbered in the order they first leave a half-edge
     first = np.unique(tissue.he_src, return_index=True)[1]
     assert np.all(np.diff(first) > 0)

@@ -208,9 +208,10 @@ class Tissue:
                          self.he_twin], axis=1).astype(np.int32)
 
     def renumber(self) -> bool:
-        """Renumber half-edges and vertices in place into cell order (cells keep their
-        numbers; :mod:`vertexflow._kernels.order`), as T1 flips scatter them; return
-        whether anything moved.  Renumbering twice changes nothing."""
+        """Renumber half-edges and vertices in place into an order that follows the cells,
+        each edge's half-edges a pair ``2k``, ``2k + 1`` (cells keep their numbers;
+        :mod:`vertexflow._kernels.order`), as T1 flips scatter them; return whether
+        anything moved.  Renumbering twice changes nothing."""
         self.check_arrays()
         moved = renumber_kernel(self.positions, self.he_src, self.he_tgt, self.he_cell,
                                 self.he_next, self.he_prev, self.he_twin, self.cell_he)
