@@ -1,6 +1,6 @@
 """Every numba kernel of vertexflow, in one place, over flat arrays and scalars.
 
-Kernels are module-level ``@njit(cache=True)`` functions (``@inner_kernel`` for those only
+Kernels are module-level ``@kernel`` functions (``@inner_kernel`` for those only
 kernels call, which have no Python entry point); the public functions of the
 rooms above (``mesh``, ``physics``, ``analysis``, ``dynamics``) validate their input and
 call them.  Box maths (:mod:`.box`) is here too, so that every kernel sees periodicity
@@ -79,6 +79,15 @@ def invalidate_stale_cache() -> bool:
         except OSError:
             continue
     return removed
+
+
+#: The decorator of every kernel with a Python entry point: cached, numpy's error model
+#: (a division by zero gives inf or nan, no exception check per division), and releasing
+#: the GIL, so that another thread can compile while a run steps.  One set of options
+#: for all: numba compiles a library routine that kernels call (``np.empty``, ``np.zeros``
+#: ...) once per set of options and argument types, so kernels with different options
+#: each compile their own copy (about 0.1 s of a cold start each).
+kernel = njit(cache=True, error_model="numpy", nogil=True)
 
 
 def inner_kernel(function):

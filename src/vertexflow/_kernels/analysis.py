@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
-from . import inner_kernel
+from . import inner_kernel, kernel
 from .box import min_image
 from .memory import require_columns
 
@@ -20,7 +20,7 @@ def _mid_offset(points, offsets, centre, k, c):
     return mx, my, (points[k2, 0] - points[k, 0]) ** 2 + (points[k2, 1] - points[k, 1]) ** 2
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, min_bond_length, psi, n_bonds):
     """Fill ``psi`` (C,) complex128 with Psi_j and ``n_bonds`` (C,) int64 with N_j.
 
@@ -43,8 +43,11 @@ def hexatic_kernel(points, offsets, order, centre, he_cell, he_twin, min_bond_le
     point_of = np.empty(n_half, dtype=np.int64)  # the polygon point a cell's half-edge leaves
     for k in range(offsets[n_cells]):
         point_of[uint64(order[k])] = k
-    re = np.zeros(n_cells)
-    im = np.zeros(n_cells)
+    # np.empty and a fill, not np.zeros: one library routine fewer to compile
+    re = np.empty(n_cells)
+    im = np.empty(n_cells)
+    re[:] = 0.0
+    im[:] = 0.0
     n_bonds[:] = 0
     for hi in range(n_half):
         h = uint64(hi)  # unsigned indices: no negative-index wraparound (16 % faster)
@@ -95,7 +98,7 @@ def _find(parent, i):
     return i
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def vertex_cluster_kernel(points, offsets, order, he_src, threshold, labels):
     """Cluster vertices closer than ``threshold``; fill ``labels`` (V,); return the count.
 
@@ -107,7 +110,9 @@ def vertex_cluster_kernel(points, offsets, order, he_src, threshold, labels):
     0..n_clusters-1 in order of each cluster's lowest vertex index.
     """
     n_verts = labels.shape[0]
-    parent = np.arange(n_verts)
+    parent = np.empty(n_verts, dtype=np.int64)  # np.arange compiles a routine of its own
+    for v in range(n_verts):
+        parent[v] = v
     thr2 = threshold * threshold
     for c in range(offsets.shape[0] - 1):
         for a in range(offsets[c], offsets[c + 1]):
@@ -133,7 +138,7 @@ def vertex_cluster_kernel(points, offsets, order, he_src, threshold, labels):
     return n_clusters
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def cluster_coordination_kernel(labels, n_clusters, he_src, he_tgt, he_twin, out):
     """Fill ``out`` (n_clusters,) with the number of edges having exactly one end in each
     cluster.  Each edge (pair of twin half-edges, boundary edges included) counts once."""
@@ -148,7 +153,7 @@ def cluster_coordination_kernel(labels, n_clusters, he_src, he_tgt, he_twin, out
                 out[b] += 1
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def g6_kernel(centre, psi, box, edges, uniform, sums, counts):
     """Accumulate ``Re(Psi_i conj Psi_j)`` into ``sums`` and the pair count into ``counts``
     (both (n_bins,)) over unordered pairs i < j, binned by the minimum-image centre distance

@@ -14,7 +14,8 @@ inline into, use inlined twins (:func:`vertexflow._kernels.inline_twins`).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from . import kernel
 
 
 #: Displacements longer than this many box lengths are not between neighbours of a tissue
@@ -23,7 +24,7 @@ from numba import njit
 MAX_IMAGES = 4.0
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def min_image(dx, dy, box):
     """Minimum-image displacement ``(dx, dy)`` in the box ``box = [Lx, Ly, strain, periodic, 1/Lx, 1/Ly]``.
 
@@ -62,7 +63,7 @@ def min_image(dx, dy, box):
     return dx, dy
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def wrap(x, y, box):
     """Image of the point ``(x, y)`` inside the primary cell ``[0, Lx) x [0, Ly)``."""
     if box[3] == 0.0:
@@ -84,7 +85,7 @@ def wrap(x, y, box):
     return x, y
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def wrap_positions(positions, box):
     """Wrap every row of ``positions`` (n, 2) into the primary cell, in place."""
     for i in range(positions.shape[0]):
@@ -92,7 +93,7 @@ def wrap_positions(positions, box):
 
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def min_image_array(d, box):
     """Minimum image of every row of the displacements ``d`` (n, 2), in place: any
     finite displacement, also one of many box lengths (whose images are first removed

@@ -16,8 +16,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
+from . import kernel
 
-@njit(cache=True, error_model="numpy")
+
+@kernel
 def grid_sums_kernel(points, values, origin, lattice, nx, ny, periodic, sigma, cutoff, tophat,
                      sums, weights):
     """Add ``sum_J w(r_n - r_J) values_J`` to ``sums[j, i, :]`` and ``sum_J w(r_n - r_J)``
@@ -98,7 +100,7 @@ def _step(a, b):
     return d
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def plaquette_defects_kernel(q, periodic, lattice, twice_charge, corner, psi):
     """Find the plaquettes of nonzero winding number of the director field of ``q``.
 

@@ -6,9 +6,9 @@
 
 from __future__ import annotations
 
-from numba import njit, uint64
+from numba import uint64
 
-from . import inner_kernel
+from . import inner_kernel, kernel
 from .memory import require_columns
 
 #: Index of each model parameter in the float64 vector the kernels receive.
@@ -25,7 +25,7 @@ def cell_coefficients(area, perimeter, q_active, params, area_stress, tension, c
     tension[c] = params[K_P] * (perimeter[c] - params[P0])
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def model_cell_coefficients(area, perimeter, q_active, params, area_stress, tension):
     """Fill ``area_stress`` (C, 3) = (xx, xy, yy) of ``K_A (A - A0) I - beta Q`` and
     ``tension`` (C,) = ``K_P (P - P0)`` for the parameter vector ``params``."""
@@ -48,7 +48,7 @@ def edge_force(sxx, sxy, syy, tt, ex, ey, inv):
     return ax, ay, tt * ex * inv, tt * ey * inv
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def distribute_forces(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_inv,
                       area_stress, tension, forces):
     """Overwrite ``forces`` (V, 2) with ``F_i = -sum_J [Sigma_J . dA_J/dr_i + T_J dP_J/dr_i]``.
@@ -97,7 +97,7 @@ def distribute_forces(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_in
         forces[j, 1] += ay - ty
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def energy_kernel(area, perimeter, params):
     """``E = sum_J K_A/2 (A_J - A0)^2 + K_P/2 (P_J - P0)^2`` (units of K_A A0^2)."""
     e = 0.0

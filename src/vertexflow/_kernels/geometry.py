@@ -12,9 +12,9 @@ so that numba emits no negative-index wraparound (about 40% faster on the edge p
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, uint64
+from numba import uint64
 
-from . import inner_kernel
+from . import inner_kernel, kernel
 from .box import min_image, wrap
 from .memory import EDGE_PREFETCH_DISTANCE, EDGE_PREFETCH_MIN_EDGES, prefetch, require_columns
 
@@ -39,7 +39,7 @@ def update_edge(positions, he_src, he_tgt, he_twin, h, box, edge_vec, edge_len, 
     return length
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def edge_vectors_kernel(positions, he_src, he_tgt, he_twin, edges, box,
                         edge_vec, edge_len, edge_inv, short):
     """Minimum-image vector ``r[tgt] - r[src]``, length and inverse length of every edge.
@@ -189,7 +189,7 @@ def _centres(positions, he_src, he_next, cell_he, box, edge_vec, centre):
                                           box)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
                       edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre):
     """Walk every cell over the edge vectors; fill the per-cell outputs.
@@ -229,7 +229,7 @@ def cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code, with
     return bad
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges, box, shape_code,
                     with_centre, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
                     centre, short):
@@ -244,7 +244,7 @@ def geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges,
     return bad, n_short
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _polygons_kernel(positions, he_src, he_next, cell_he, edge_vec, centre, points, offsets,
                      order):
     require_columns(edge_vec, 2)

@@ -23,7 +23,8 @@ release the GIL, so that a kernel can compile on another thread while a run step
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from . import kernel
 
 from .forces import distribute_forces, model_cell_coefficients
 from .geometry import geometry_kernel
@@ -46,7 +47,7 @@ def _advance_kernel(vectorized_trials: bool, flip_trials: bool):
     of a default run, compiles neither the vectorized loop (seconds, see
     :mod:`vertexflow.dynamics.background`) nor the trial flips (about 1 s)."""
 
-    @njit(cache=True, error_model="numpy", nogil=True)
+    @kernel
     def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
                 box, params, shape_code, dt_over_gamma, strain_step, n_steps, t1_rule,
                 t1_threshold, t1_new_length, edge_vec, edge_len, edge_inv, area, perimeter,
@@ -73,7 +74,8 @@ def _advance_kernel(vectorized_trials: bool, flip_trials: bool):
         decided = vectorized_trials and trials_in_place(t1_rule, shape_code)
         decisions = np.empty(edges.shape[0] if decided else 0, dtype=np.int8)
         short = np.empty(edges.shape[0] if decided else 0, dtype=np.int64)
-        touched = np.zeros(cell_he.shape[0] if decided else 0, dtype=np.int8)
+        touched = np.empty(cell_he.shape[0] if decided else 0, dtype=np.int8)
+        touched[:] = 0  # not np.zeros: one library routine fewer to compile
         area_stress = np.empty((cell_he.shape[0], 3))
         tension = np.empty(cell_he.shape[0])
         forces = np.empty((n_verts, 2))

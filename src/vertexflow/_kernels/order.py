@@ -28,10 +28,11 @@ that renumbers at fixed steps resumes bit for bit from a frame stored at such a 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from . import kernel
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def renumber_kernel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he):
     """Renumber in place (see the module docstring); return whether anything moved.
     Needs two work arrays of one entry per half-edge."""

@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange, uint64
 
-from . import forces, geometry, inline_twins
+from . import forces, geometry, inline_twins, kernel
 from .box import min_image
 from .forces import edge_force
 from .geometry import _inertia_q
@@ -88,7 +88,7 @@ def geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edge
     return (bad if bad < n_cells else -1), n_short
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def outgoing_half_edges(he_src, he_twin, edges, vert_start, vert_out):
     """The half-edges leaving every vertex, in the order in which
     :func:`~vertexflow._kernels.forces.distribute_forces` adds their forces to it.
@@ -116,7 +116,7 @@ def outgoing_half_edges(he_src, he_twin, edges, vert_start, vert_out):
         filled[he_src[t]] += 1
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def update_outgoing(he_src, he_prev, he_twin, flipped, vert_start, vert_out):
     """:func:`outgoing_half_edges` after the flips of the half-edges ``flipped``, for the
     only vertices whose outgoing half-edges a flip changes: its two ends (the half-edges
@@ -247,7 +247,7 @@ def trial_decisions_parallel(he_cell, he_next, he_prev, he_twin, edges, eligible
     return n
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he,
                      edges, box, params, shape_code, dt_over_gamma, strain_step, n_steps,
                      t1_rule, t1_threshold, t1_new_length, edge_vec, edge_len, edge_inv, area,

@@ -3,12 +3,13 @@
 
 from __future__ import annotations
 
-from numba import njit
+
+from . import kernel
 
 from .forces import A0, BETA, K_A, K_P, P0
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def cell_stress_kernel(area, perimeter, q_edge, q_active, params, out):
     """Fill ``out`` (C, 3) with (xx, xy, yy) of the Batchelor cell stress; return the
     area-weighted tissue stress as a tuple (xx, xy, yy)."""

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
-from . import inline_twins, inner_kernel
+from . import inline_twins, inner_kernel, kernel
 from .box import wrap
 from .forces import A0, BETA, K_A, K_P, P0
 from .geometry import _edge_shape, _inertia_q, update_edge
@@ -83,7 +83,7 @@ def t1_cells(he_cell, he_next, he_prev, he_twin, h):
     return (he_cell[h], he_cell[t], he_cell[he_twin[he_prev[h]]], he_cell[he_twin[he_next[h]]])
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def can_flip(he_cell, he_next, he_prev, he_twin, h):
     """Whether the edge of half-edge ``h`` may be flipped (see the module docstring)."""
     c1, c2, c3, c4 = t1_cells(he_cell, he_next, he_prev, he_twin, h)
@@ -151,7 +151,7 @@ def _frame_of(edge_vec, edge_len, edge_inv, h, p1, n1, p2, n2):
     return _flip_frame(e, e_xa, e_bz, e_wb, e_ay, edge_len[h], edge_inv[h])
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he,
               box, edge_vec, edge_len, edge_inv, h, new_length):
     """Flip the edge of half-edge ``h`` (no eligibility check: see :func:`can_flip`).
@@ -742,7 +742,7 @@ def _decide_block(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, new
     _settle(rule, new_length, inv_length, params, inp, n, keep, column_of, decisions)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, threshold,
                     new_length, params, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
                     decisions, short):
@@ -769,7 +769,7 @@ def _t1_sweep_kernel(flip_trials: bool):
     (the lengthening rule, the edge tensor) decides its trials in place.
     ``flip_trials`` is a constant of the compiled kernel."""
 
-    @njit(cache=True, error_model="numpy")
+    @kernel
     def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
                  eligible, box, rule, threshold, new_length, params, shape_code,
                  edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
@@ -821,10 +821,11 @@ def _t1_sweep_kernel(flip_trials: bool):
         capacity = log_edge.shape[0]
         local = np.empty(N_LOCAL, dtype=np.int64)
         cells = np.empty(4, dtype=np.int64)
-        saved_he = np.empty((N_LOCAL, 5), dtype=np.int64)
-        saved_cell = np.empty(4, dtype=np.int64)
-        saved_pos = np.empty((2, 2))
-        saved_geo = np.empty((N_LOCAL + 4, 6))
+        if flip_trials:  # what a trial flip overwrites, to undo it (_save, _restore)
+            saved_he = np.empty((N_LOCAL, 5), dtype=np.int64)
+            saved_cell = np.empty(4, dtype=np.int64)
+            saved_pos = np.empty((2, 2))
+            saved_geo = np.empty((N_LOCAL + 4, 6))
         model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
         thr2 = threshold * threshold
         inv_length = 1.0 / new_length
