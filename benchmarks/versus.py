@@ -6,10 +6,13 @@ made of.  This script extracts the other revision's package from git as a second
 ``vertexflow_other`` (its absolute imports renamed), and times the step kernel of both
 (``_kernels.integrate.advance_vectorized``, or with ``--threads`` above 1
 ``_kernels.parallel.advance_parallel``; direct calls without Python in between) on
-the same warmed-up tissues, chunk for chunk in alternation, keeping the best chunk of
-each.  Both copies follow the same trajectory (a kernel change that keeps the bits
-keeps them equal), so every pair of chunks times the same work.  Timing this checkout
-against itself gives the noise floor (+-1.4 % at N = 1000 on the development machine).
+the same warmed-up tissues, chunk for chunk in alternation (each going first in every
+other round), keeping the best chunk of each.  Both copies follow the same trajectory (a
+kernel change that keeps the bits keeps them equal), so every pair of chunks times the
+same work.  Each side's tissue is in its own version's memory order where a run would
+renumber it (``RENUMBER_MIN_CELLS``).  Timing this checkout against itself gives the
+noise floor: +-1.4 % at N = 1000 on the development machine, +-4 % at 10^5 (0.977-1.039;
+with the same side first in every round, 1.039 twice in a row).
 
 Usage::
 
@@ -126,10 +129,10 @@ def main() -> None:
                     raise SystemExit(f"{args.revision}'s step kernel does not take this "
                                      f"version's arguments: {error}") from None
                 best = [np.inf, np.inf]
-                for _ in range(args.rounds):
-                    for k, run in enumerate((ours, theirs)):
+                for r in range(args.rounds):  # each goes first in every other round
+                    for k in ((0, 1), (1, 0))[r % 2]:
                         start = time.perf_counter()
-                        run()
+                        (ours, theirs)[k]()
                         best[k] = min(best[k], time.perf_counter() - start)
                 same = np.array_equal(*(t.positions[np.lexsort(t.positions.T)]
                                         for t in (mine, their)))  # in either vertex order
