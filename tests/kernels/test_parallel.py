@@ -139,7 +139,8 @@ def test_the_parallel_kernel_makes_the_serial_kernels_arithmetic(rule, shape):
     """On one thread as on all of numba's, with flips, under a shear rate: the same bits."""
     model = vf.VertexModel(beta=0.45, shape_tensor=shape)
     results = []
-    for kernel, threads in ((integrate.advance, 1), (parallel.advance_parallel, 1),
+    serial = integrate.advance if shape == "edge" else integrate.advance_inertia
+    for kernel, threads in ((serial, 1), (parallel.advance_parallel, 1),
                             (parallel.advance_parallel, numba.config.NUMBA_NUM_THREADS)):
         tissue = vf.voronoi(150, seed=5)
         sim = vf.Simulation(tissue, model, t1_rule=rule)

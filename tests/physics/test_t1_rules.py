@@ -214,10 +214,11 @@ def test_sweep_leaves_the_geometry_of_the_final_mesh(rule, shape_tensor):
 
 
 @pytest.mark.parametrize("rule", sorted(T1_RULES))
-def test_the_in_place_sweep_makes_the_general_sweeps_flips_and_refuses_flip_trials(rule):
-    """t1_sweep_in_place (the default kernels' sweep, which compiles no trial flips) makes
-    the flips of t1_sweep bit for bit wherever it applies, refuses the runs that test flips
-    by making them, and a run of such a rule takes the kernel with the general sweep."""
+def test_the_in_place_sweep_makes_the_general_sweeps_flips_and_refuses_inertia(rule):
+    """t1_sweep_in_place (the default kernels' sweep, which compiles no trial flips and no
+    inertia tensors) makes the flips of t1_sweep bit for bit for the edge shape tensor,
+    refuses the inertia tensors, and a run with one takes the kernel with the general
+    sweep."""
     from vertexflow._kernels import integrate
     from vertexflow._kernels.t1 import t1_sweep, t1_sweep_in_place
 
@@ -231,12 +232,10 @@ def test_the_in_place_sweep_makes_the_general_sweeps_flips_and_refuses_flip_tria
     assert general[0] > 3, "too few flips: the test checks little"
     for a, b in zip(general, sweep(t1_sweep_in_place, "edge")):
         assert np.array_equal(a, b)
-    sim = vf.Simulation(vf.voronoi(80, seed=6), vf.VertexModel(shape_tensor="area_inertia"),
-                        t1_rule=rule)
-    if rule in ("lengthening", "energy"):
-        with pytest.raises(ValueError, match="cannot test flips by making them"):
-            sweep(t1_sweep_in_place, "area_inertia")
-        assert sim._kernel() is integrate.advance_flip_trials
-    else:
+    with pytest.raises(ValueError, match="edge shape tensor only"):
         sweep(t1_sweep_in_place, "area_inertia")
-        assert sim._kernel() is integrate.advance
+    for shape, kernel in (("area_inertia", integrate.advance_inertia),
+                          ("edge", integrate.advance)):
+        sim = vf.Simulation(vf.voronoi(80, seed=6), vf.VertexModel(shape_tensor=shape),
+                            t1_rule=rule)
+        assert sim._kernel() is kernel

@@ -189,59 +189,104 @@ def _centres(positions, he_src, he_next, cell_he, box, edge_vec, centre):
                                           box)
 
 
-@kernel
-def cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
-                      edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre):
-    """Walk every cell over the edge vectors; fill the per-cell outputs.
+def _cell_shape_kernel(any_shape: bool):
+    """The kernel :data:`cell_shape_kernel`, or without ``any_shape``
+    :data:`edge_cell_shape_kernel`, which serves the edge shape tensor only (it raises
+    ValueError for another ``shape_code``) and so compiles none of the inertia tensors:
+    about 0.4 s less of every cold start, whose default run uses the edge tensor.
+    ``any_shape`` is a constant of the compiled kernel."""
 
-    Outputs: ``area``, ``perimeter`` (C,); ``q_edge`` (C, 2) the edge shape tensor
-    (Q_xx, Q_xy); ``q_active`` (C, 2) the tensor of ``shape_code`` (0 edge, 1 vertex
-    inertia, 2 area inertia); ``centre`` (C, 2) the vertex mean wrapped into the box
-    (filled only if ``with_centre``: the time step does not need it).  Vertices are
-    unwrapped by summing edge vectors from the cell's first vertex.  The centres and
-    inertia tensors take walks of their own, so that the default walk stays tight.
-    Returns the first cell whose signed area is not positive and finite (inverted,
-    degenerate or NaN), or -1; all cells are computed either way.
-    """
-    require_columns(positions, 2)
-    require_columns(edge_vec, 2)
-    require_columns(q_edge, 2)
-    require_columns(q_active, 2)
-    require_columns(centre, 2)
-    n_cells = cell_he.shape[0]
-    bad = -1
-    for ci in range(n_cells):
-        c = uint64(ci)
-        if not _edge_shape(he_next, cell_he, edge_vec, edge_len, edge_inv, area, perimeter,
-                           q_edge, c) and bad < 0:
-            bad = ci
-    if with_centre:
-        _centres(positions, he_src, he_next, cell_he, box, edge_vec, centre)
-    if shape_code == 0:
-        for ci in range(n_cells):  # a loop: a slice assignment costs seconds of compilation
-            q_active[ci, 0] = q_edge[ci, 0]
-            q_active[ci, 1] = q_edge[ci, 1]
-    else:
+    @kernel
+    def cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
+                          edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
+                          centre):
+        """Walk every cell over the edge vectors; fill the per-cell outputs.
+
+        Outputs: ``area``, ``perimeter`` (C,); ``q_edge`` (C, 2) the edge shape tensor
+        (Q_xx, Q_xy); ``q_active`` (C, 2) the tensor of ``shape_code`` (0 edge, 1 vertex
+        inertia, 2 area inertia); ``centre`` (C, 2) the vertex mean wrapped into the box
+        (filled only if ``with_centre``: the time step does not need it).  Vertices are
+        unwrapped by summing edge vectors from the cell's first vertex.  The centres and
+        inertia tensors take walks of their own, so that the default walk stays tight.
+        Returns the first cell whose signed area is not positive and finite (inverted,
+        degenerate or NaN), or -1; all cells are computed either way.
+        """
+        if not any_shape:  # a constant
+            if shape_code != 0:
+                raise ValueError("edge_cell_shape_kernel serves the edge shape tensor only; "
+                                 "use cell_shape_kernel")
+        require_columns(positions, 2)
+        require_columns(edge_vec, 2)
+        require_columns(q_edge, 2)
+        require_columns(q_active, 2)
+        require_columns(centre, 2)
+        n_cells = cell_he.shape[0]
+        bad = -1
         for ci in range(n_cells):
             c = uint64(ci)
-            q_active[c, 0], q_active[c, 1] = _inertia_q(edge_vec, he_next, uint64(cell_he[c]),
-                                                        shape_code, area[c])
-    return bad
+            if not _edge_shape(he_next, cell_he, edge_vec, edge_len, edge_inv, area, perimeter,
+                               q_edge, c) and bad < 0:
+                bad = ci
+        if with_centre:
+            _centres(positions, he_src, he_next, cell_he, box, edge_vec, centre)
+        # any_shape a constant: edge_cell_shape_kernel compiles no inertia tensor
+        if any_shape and shape_code != 0:
+            for ci in range(n_cells):
+                c = uint64(ci)
+                q_active[c, 0], q_active[c, 1] = _inertia_q(
+                    edge_vec, he_next, uint64(cell_he[c]), shape_code, area[c])
+        else:
+            for ci in range(n_cells):  # a loop: a slice assignment costs seconds of compilation
+                q_active[ci, 0] = q_edge[ci, 0]
+                q_active[ci, 1] = q_edge[ci, 1]
+        return bad
+
+    return cell_shape_kernel
 
 
-@kernel
-def geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges, box, shape_code,
-                    with_centre, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
-                    centre, short):
-    """:func:`edge_vectors_kernel` then :func:`cell_shape_kernel`.
+#: The cell pass of every shape tensor.
+cell_shape_kernel = _cell_shape_kernel(True)
 
-    Returns ``(bad, n_short)``: the first bad cell or -1, and the number of edges shorter
-    than ``short``."""
-    n_short = edge_vectors_kernel(positions, he_src, he_tgt, he_twin, edges, box, edge_vec,
-                                  edge_len, edge_inv, short)
-    bad = cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
-                             edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active, centre)
-    return bad, n_short
+#: :data:`cell_shape_kernel` for the edge shape tensor only (ValueError for another): the
+#: cell pass of the default kernels.
+edge_cell_shape_kernel = _cell_shape_kernel(False)
+
+
+def _geometry_kernel(any_shape: bool):
+    """The kernel :data:`geometry_kernel`, or without ``any_shape``
+    :data:`edge_geometry_kernel` (the cell pass :data:`edge_cell_shape_kernel`).  The
+    closure holds the flag only, not the kernel it calls: numba keys a closure's cache on
+    a pickle of its cells."""
+
+    @kernel
+    def geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges, box,
+                        shape_code, with_centre, edge_vec, edge_len, edge_inv, area, perimeter,
+                        q_edge, q_active, centre, short):
+        """:func:`edge_vectors_kernel` then the cell pass (:data:`cell_shape_kernel`).
+
+        Returns ``(bad, n_short)``: the first bad cell or -1, and the number of edges
+        shorter than ``short``."""
+        n_short = edge_vectors_kernel(positions, he_src, he_tgt, he_twin, edges, box, edge_vec,
+                                      edge_len, edge_inv, short)
+        if any_shape:  # a constant
+            bad = cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code,
+                                    with_centre, edge_vec, edge_len, edge_inv, area, perimeter,
+                                    q_edge, q_active, centre)
+        else:
+            bad = edge_cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code,
+                                         with_centre, edge_vec, edge_len, edge_inv, area,
+                                         perimeter, q_edge, q_active, centre)
+        return bad, n_short
+
+    return geometry_kernel
+
+
+#: The geometry of every shape tensor.
+geometry_kernel = _geometry_kernel(True)
+
+#: :data:`geometry_kernel` for the edge shape tensor only (ValueError for another): the
+#: geometry of the default kernels and of every Python call with the edge tensor.
+edge_geometry_kernel = _geometry_kernel(False)
 
 
 @kernel

@@ -15,9 +15,10 @@ One step from step s to s + 1 (docs/model.md, "Dynamics", ``gamma dr_i/dt = F_i`
 the flip log is half full so that Python can drain it.  :func:`advance_vectorized` is the
 same step with the trials of the lengthening and energy rules decided a chunk at a time
 before each sweep; a run switches to it once it is compiled
-(:mod:`vertexflow.dynamics.background`).  :func:`advance_flip_trials` is the step of the
-runs whose rule tests a flip by making and undoing it (an inertia shape tensor).  All
-release the GIL, so that a kernel can compile on another thread while a run steps.
+(:mod:`vertexflow.dynamics.background`).  Both serve the edge shape tensor, the default;
+:func:`advance_inertia` is the step of the runs with an inertia shape tensor (whose
+lengthening and energy rules test a flip by making and undoing it).  All release the
+GIL, so that a kernel can compile on another thread while a run steps.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ import numpy as np
 from . import kernel
 
 from .forces import distribute_forces, model_cell_coefficients
-from .geometry import geometry_kernel
+from .geometry import edge_geometry_kernel, geometry_kernel
 from .t1 import t1_sweep, t1_sweep_in_place, trial_decisions, trials_in_place
 
 
@@ -35,17 +36,18 @@ from .t1 import t1_sweep, t1_sweep_in_place, trial_decisions, trials_in_place
 OK, BAD_CELL, LOG_FULL = 0, 1, 2
 
 
-def _advance_kernel(vectorized_trials: bool, flip_trials: bool):
+def _advance_kernel(vectorized_trials: bool, any_shape: bool):
     """The kernel :func:`advance`, with ``vectorized_trials`` :func:`advance_vectorized`,
-    with ``flip_trials`` :func:`advance_flip_trials`: the same steps, the trials of every T1
+    with ``any_shape`` :func:`advance_inertia`: the same steps, the trials of every T1
     sweep decided by the sweep one by one, or beforehand, a chunk of candidates at a time
     in a vectorized loop (:func:`~vertexflow._kernels.t1.trial_decisions`): the same flips
-    bit for bit.  Without ``flip_trials`` the sweep is
-    :data:`~vertexflow._kernels.t1.t1_sweep_in_place`, which serves every run but those
-    that test flips by making them (:func:`~vertexflow._kernels.t1.trials_by_flipping`).
+    bit for bit.  Without ``any_shape`` the kernel serves the edge shape tensor only (its
+    geometry :data:`~vertexflow._kernels.geometry.edge_geometry_kernel` and its sweep
+    :data:`~vertexflow._kernels.t1.t1_sweep_in_place` raise ValueError for another).
     Both flags are constants of the compiled kernel, so that :func:`advance`, the kernel
     of a default run, compiles neither the vectorized loop (seconds, see
-    :mod:`vertexflow.dynamics.background`) nor the trial flips (about 1 s)."""
+    :mod:`vertexflow.dynamics.background`) nor the trial flips and inertia tensors (about
+    1.5 s)."""
 
     @kernel
     def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
@@ -81,10 +83,17 @@ def _advance_kernel(vectorized_trials: bool, flip_trials: bool):
         forces = np.empty((n_verts, 2))
         for k in range(n_steps):
             # np.bool_: a literal False would compile a second specialisation of the kernel
-            bad, n_short = geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he,
-                                           edges, box, shape_code, np.bool_(False), edge_vec,
-                                           edge_len, edge_inv, area, perimeter, q_edge, q_active,
-                                           centre, t1_threshold)
+            if any_shape:  # a constant picks the geometry and the sweep
+                bad, n_short = geometry_kernel(positions, he_src, he_tgt, he_next, he_twin,
+                                               cell_he, edges, box, shape_code, np.bool_(False),
+                                               edge_vec, edge_len, edge_inv, area, perimeter,
+                                               q_edge, q_active, centre, t1_threshold)
+            else:
+                bad, n_short = edge_geometry_kernel(positions, he_src, he_tgt, he_next, he_twin,
+                                                    cell_he, edges, box, shape_code,
+                                                    np.bool_(False), edge_vec, edge_len,
+                                                    edge_inv, area, perimeter, q_edge, q_active,
+                                                    centre, t1_threshold)
             if bad >= 0:
                 return k, BAD_CELL, bad, n_logged
             if n_short > 0:
@@ -96,9 +105,9 @@ def _advance_kernel(vectorized_trials: bool, flip_trials: bool):
                                                    t1_new_length, params, edge_vec, edge_len,
                                                    edge_inv, area, perimeter, q_edge,
                                                    decisions, short)
-                # a constant picks the sweep (the closure holds no kernel: numba keys its
-                # cache on a pickle of the closure, which would differ from run to run)
-                if flip_trials:
+                # (the closure holds no kernel: numba keys its cache on a pickle of the
+                # closure, which would differ from run to run)
+                if any_shape:
                     n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next,
                                              he_prev, he_twin, cell_he, edges, eligible, box,
                                              t1_rule, t1_threshold, t1_new_length, params,
@@ -135,13 +144,12 @@ def _advance_kernel(vectorized_trials: bool, flip_trials: bool):
     return advance
 
 
-#: The one-thread time step.
+#: The one-thread time step (the edge shape tensor).
 advance = _advance_kernel(False, False)
 
 #: :func:`advance` with the T1 trials decided a chunk at a time in a vectorized loop:
 #: 15 % faster in the rhombile and fluid regimes at N = 1000, but seconds to compile.
 advance_vectorized = _advance_kernel(True, False)
 
-#: :func:`advance` for the runs that test flips by making them (the lengthening and
-#: energy rules with an inertia shape tensor, :func:`~vertexflow._kernels.t1.trials_by_flipping`).
-advance_flip_trials = _advance_kernel(False, True)
+#: :func:`advance` for the runs with an inertia shape tensor (and any T1 rule).
+advance_inertia = _advance_kernel(False, True)

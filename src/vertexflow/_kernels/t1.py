@@ -239,15 +239,6 @@ def trials_in_place(rule, shape_code):
     return (rule == LENGTHENING or rule == ENERGY) and shape_code == 0
 
 
-@_scalar
-def trials_by_flipping(rule, shape_code):
-    """Whether the T1 ``rule`` tests a flip by making it, measuring and undoing it: the
-    lengthening and energy rules with an inertia shape tensor (codes 1 and 2), the only
-    runs that need :data:`t1_sweep` rather than :data:`t1_sweep_in_place`; call
-    ``trials_by_flipping.py_func`` from Python."""
-    return (rule == LENGTHENING or rule == ENERGY) and shape_code != 0
-
-
 @inner_kernel
 def _forget_eligibility(he_next, he_twin, cell_he, cells, eligible):
     """Mark unknown the eligibility of every edge of the four ``cells`` of a flip just made.
@@ -361,10 +352,11 @@ def _restore(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, loca
 
 
 @inner_kernel
-def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, shape_code, local,
-                  cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active):
+def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, local, cells,
+                  edge_vec, edge_len, edge_inv, area, perimeter, q_edge):
     """Recompute the geometry a flip (or its undo) changes: the five edges at its two
-    vertices (``local[0]`` and ``local[2:6]``, each with its twin) and the four cells.
+    vertices (``local[0]`` and ``local[2:6]``, each with its twin) and the four cells
+    (the active tensors apart: :func:`_active_tensors`).
     Returns the first of the four cells that is inverted or degenerate, or -1."""
     for k in (0, 2, 3, 4, 5):
         update_edge(positions, he_src, he_tgt, he_twin, uint64(local[k]), box, edge_vec, edge_len,
@@ -374,8 +366,14 @@ def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, sha
         if not _edge_shape(he_next, cell_he, edge_vec, edge_len, edge_inv, area, perimeter,
                            q_edge, uint64(cells[k])) and bad < 0:
             bad = cells[k]
-    # the active tensor in a loop of its own: numba keeps the reference counting of arrays
-    # used in a branch, which cost more than the geometry itself when it sat in every call
+    return bad
+
+
+# the active tensors in a loop of its own: numba keeps the reference counting of arrays used
+# in a branch, which cost more than the geometry itself when it sat in every flip's call
+@inner_kernel
+def _active_tensors(he_next, cell_he, shape_code, edge_vec, area, q_edge, q_active, cells):
+    """The active tensor of the four ``cells`` after a flip, for any ``shape_code``."""
     if shape_code == 0:
         for k in range(4):
             q_active[cells[k], 0] = q_edge[cells[k], 0]
@@ -385,7 +383,6 @@ def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, sha
             c = uint64(cells[k])
             q_active[c, 0], q_active[c, 1] = _inertia_q(edge_vec, he_next, uint64(cell_he[c]),
                                                         shape_code, area[c])
-    return bad
 
 
 @_trial_math
@@ -762,12 +759,13 @@ def trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, t
     return n
 
 
-def _t1_sweep_kernel(flip_trials: bool):
-    """The kernel :data:`t1_sweep`, or without ``flip_trials`` :data:`t1_sweep_in_place`,
-    which cannot make and undo a trial flip (the rules of :func:`trials_by_flipping`) and
-    so compiles none of that code: about 1 s less of every cold start, whose default run
-    (the lengthening rule, the edge tensor) decides its trials in place.
-    ``flip_trials`` is a constant of the compiled kernel."""
+def _t1_sweep_kernel(any_shape: bool):
+    """The kernel :data:`t1_sweep`, or without ``any_shape`` :data:`t1_sweep_in_place`,
+    which serves the edge shape tensor only: it decides every trial in place
+    (:func:`trials_in_place`) and so compiles neither the code that makes, measures and
+    undoes a trial flip (the lengthening and energy rules with an inertia tensor) nor the
+    inertia tensors, about 1.4 s less of every cold start, whose default run uses the edge
+    tensor.  ``any_shape`` is a constant of the compiled kernel."""
 
     @kernel
     def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
@@ -811,8 +809,10 @@ def _t1_sweep_kernel(flip_trials: bool):
         ``edges``.  So the serial sweep of a large tissue with few flips is little more than
         a pass over its short edges.
         """
-        if not flip_trials and trials_by_flipping(rule, shape_code):
-            raise ValueError("t1_sweep_in_place cannot test flips by making them; use t1_sweep")
+        if not any_shape:  # a constant
+            if shape_code != 0:
+                raise ValueError("t1_sweep_in_place serves the edge shape tensor only; use "
+                                 "t1_sweep")
         require_columns(edge_vec, 2)
         require_columns(q_edge, 2)
         require_columns(q_active, 2)
@@ -821,7 +821,7 @@ def _t1_sweep_kernel(flip_trials: bool):
         capacity = log_edge.shape[0]
         local = np.empty(N_LOCAL, dtype=np.int64)
         cells = np.empty(4, dtype=np.int64)
-        if flip_trials:  # what a trial flip overwrites, to undo it (_save, _restore)
+        if any_shape:  # what a trial flip overwrites, to undo it (_save, _restore)
             saved_he = np.empty((N_LOCAL, 5), dtype=np.int64)
             saved_cell = np.empty(4, dtype=np.int64)
             saved_pos = np.empty((2, 2))
@@ -887,7 +887,7 @@ def _t1_sweep_kernel(flip_trials: bool):
                 tested = False  # decided: make the flip
             _local_half_edges(he_next, he_prev, he_twin, h, local)
             e_before = 0.0
-            if flip_trials:  # a constant: t1_sweep_in_place compiles none of this
+            if any_shape:  # a constant: t1_sweep_in_place compiles none of this
                 if tested:
                     _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local,
                           cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
@@ -896,10 +896,17 @@ def _t1_sweep_kernel(flip_trials: bool):
             mx, my = flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin,
                                cell_he, box, edge_vec, edge_len, edge_inv, h, length)
             flip_bad = _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box,
-                                     shape_code, local, cells, edge_vec, edge_len, edge_inv, area,
-                                     perimeter, q_edge, q_active)
+                                     local, cells, edge_vec, edge_len, edge_inv, area, perimeter,
+                                     q_edge)
+            if any_shape:  # a constant: t1_sweep_in_place compiles no inertia tensor
+                _active_tensors(he_next, cell_he, shape_code, edge_vec, area, q_edge, q_active,
+                                cells)
+            else:  # the edge tensor: the first branch of _active_tensors, without a call
+                for i in range(4):
+                    q_active[cells[i], 0] = q_edge[cells[i], 0]
+                    q_active[cells[i], 1] = q_edge[cells[i], 1]
             undone = False
-            if flip_trials:
+            if any_shape:
                 if tested:
                     keep = flip_bad < 0
                     if keep and rule == LENGTHENING:
@@ -944,6 +951,6 @@ def _t1_sweep_kernel(flip_trials: bool):
 #: The T1 sweep of every rule and shape tensor.
 t1_sweep = _t1_sweep_kernel(True)
 
-#: :data:`t1_sweep` for every run but those of :func:`trials_by_flipping` (it raises
-#: ValueError for them): the sweep of the one-thread time step's default kernels.
+#: :data:`t1_sweep` for the edge shape tensor (ValueError for another): the sweep of the
+#: one-thread time step's default kernels.
 t1_sweep_in_place = _t1_sweep_kernel(False)

@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import defaults
 from .._kernels import integrate, parallel
-from .._kernels.t1 import trials_by_flipping, trials_in_place
+from .._kernels.t1 import trials_in_place
 from .._progress import progress_bar
 from ..analysis import State, T1RateCounter, measure
 from ..analysis.observables import Observables
@@ -298,13 +298,13 @@ class Simulation:
     def _kernel(self):
         """The time step for numba's current thread count and the model: the threaded
         kernel for a tissue of at least ``PARALLEL_MIN_CELLS`` cells on more than one
-        thread, else a one-thread kernel (the one for rules that test flips by making them,
-        or the default one, vectorized once the run has switched).  All make the same
+        thread, else a one-thread kernel (the one for inertia shape tensors, or the default
+        one of the edge tensor, vectorized once the run has switched).  All make the same
         arithmetic, so the choice changes no bit."""
         if self.tissue.n_cells >= defaults.PARALLEL_MIN_CELLS and numba.get_num_threads() > 1:
             return parallel.advance_parallel
-        if trials_by_flipping.py_func(self._t1_code, self.model.shape_code):
-            return integrate.advance_flip_trials
+        if self.model.shape_code != 0:
+            return integrate.advance_inertia
         return self._one_thread
 
     def _topology_memos(self, advance) -> tuple:

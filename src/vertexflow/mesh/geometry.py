@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._kernels.geometry import _polygons_kernel, geometry_kernel
+from .._kernels.geometry import _polygons_kernel, edge_geometry_kernel, geometry_kernel
 from ..errors import MeshError
 from ..validation import lookup
 
@@ -68,13 +68,16 @@ def check_geometry(tissue, geom: Geometry) -> None:
 
 
 def fill_geometry(tissue, geom: Geometry, shape_code: int, check: bool = True) -> int:
-    """Run :func:`geometry_kernel` on ``tissue`` into ``geom``; return the bad cell or -1.
-    The tissue's arrays and ``geom``'s shapes are checked first (so that no kernel reads
-    out of bounds), unless ``check`` is False: for a caller that checked them after
-    anything but its own kernels last touched them (the run loop, at every record)."""
+    """Run the geometry kernel of ``shape_code`` (:data:`edge_geometry_kernel` for the
+    edge tensor, which compiles no inertia tensor, else :data:`geometry_kernel`) on
+    ``tissue`` into ``geom``; return the bad cell or -1.  The tissue's arrays and
+    ``geom``'s shapes are checked first (so that no kernel reads out of bounds), unless
+    ``check`` is False: for a caller that checked them after anything but its own kernels
+    last touched them (the run loop, at every record)."""
     if check:
         check_geometry(tissue, geom)
-    return geometry_kernel(
+    kernel = edge_geometry_kernel if shape_code == 0 else geometry_kernel
+    return kernel(
         tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_next, tissue.he_twin,
         tissue.cell_he, tissue.edges, tissue.box.vector, shape_code, True, geom.edge_vec,
         geom.edge_len, geom.edge_inv, geom.area, geom.perimeter, geom.q_edge, geom.q_active,
