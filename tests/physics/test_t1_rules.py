@@ -239,3 +239,7 @@ def test_the_in_place_sweep_makes_the_general_sweeps_flips_and_refuses_inertia(r
         sim = vf.Simulation(vf.voronoi(80, seed=6), vf.VertexModel(shape_tensor=shape),
                             t1_rule=rule)
         assert sim._kernel() is kernel
+    sim = vf.Simulation(vf.voronoi(80, seed=6), vf.VertexModel(shape_tensor="area_inertia"))
+    sim._kernel = lambda: integrate.advance  # the edge tensor's kernel, for an inertia run
+    with pytest.raises(ValueError, match="edge shape tensor only; use advance_inertia"):
+        sim.run(1)

@@ -191,10 +191,13 @@ def _centres(positions, he_src, he_next, cell_he, box, edge_vec, centre):
 
 def _cell_shape_kernel(any_shape: bool):
     """The kernel :data:`cell_shape_kernel`, or without ``any_shape``
-    :data:`edge_cell_shape_kernel`, which serves the edge shape tensor only (it raises
-    ValueError for another ``shape_code``) and so compiles none of the inertia tensors:
-    about 0.4 s less of every cold start, whose default run uses the edge tensor.
-    ``any_shape`` is a constant of the compiled kernel."""
+    :data:`edge_cell_shape_kernel`, which serves the edge shape tensor only and so
+    compiles none of the inertia tensors: about 0.4 s less of every cold start, whose
+    default run uses the edge tensor.  ``any_shape`` is a constant of the compiled kernel.
+    The edge kernel does not check ``shape_code`` (a raise in its body made the time step
+    2 % slower): its callers do (:func:`~vertexflow._kernels.integrate.advance` raises
+    ValueError for another tensor, :func:`vertexflow.mesh.geometry.fill_geometry` picks the
+    kernel by it)."""
 
     @kernel
     def cell_shape_kernel(positions, he_src, he_next, cell_he, box, shape_code, with_centre,
@@ -211,10 +214,6 @@ def _cell_shape_kernel(any_shape: bool):
         Returns the first cell whose signed area is not positive and finite (inverted,
         degenerate or NaN), or -1; all cells are computed either way.
         """
-        if not any_shape:  # a constant
-            if shape_code != 0:
-                raise ValueError("edge_cell_shape_kernel serves the edge shape tensor only; "
-                                 "use cell_shape_kernel")
         require_columns(positions, 2)
         require_columns(edge_vec, 2)
         require_columns(q_edge, 2)
@@ -247,8 +246,8 @@ def _cell_shape_kernel(any_shape: bool):
 #: The cell pass of every shape tensor.
 cell_shape_kernel = _cell_shape_kernel(True)
 
-#: :data:`cell_shape_kernel` for the edge shape tensor only (ValueError for another): the
-#: cell pass of the default kernels.
+#: :data:`cell_shape_kernel` for the edge shape tensor only (``shape_code`` 0, unchecked):
+#: the cell pass of the default kernels.
 edge_cell_shape_kernel = _cell_shape_kernel(False)
 
 
@@ -284,7 +283,7 @@ def _geometry_kernel(any_shape: bool):
 #: The geometry of every shape tensor.
 geometry_kernel = _geometry_kernel(True)
 
-#: :data:`geometry_kernel` for the edge shape tensor only (ValueError for another): the
+#: :data:`geometry_kernel` for the edge shape tensor only (``shape_code`` 0, unchecked): the
 #: geometry of the default kernels and of every Python call with the edge tensor.
 edge_geometry_kernel = _geometry_kernel(False)
 

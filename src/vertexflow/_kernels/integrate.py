@@ -42,8 +42,8 @@ def _advance_kernel(vectorized_trials: bool, any_shape: bool):
     sweep decided by the sweep one by one, or beforehand, a chunk of candidates at a time
     in a vectorized loop (:func:`~vertexflow._kernels.t1.trial_decisions`): the same flips
     bit for bit.  Without ``any_shape`` the kernel serves the edge shape tensor only (its
-    geometry :data:`~vertexflow._kernels.geometry.edge_geometry_kernel` and its sweep
-    :data:`~vertexflow._kernels.t1.t1_sweep_in_place` raise ValueError for another).
+    geometry is :data:`~vertexflow._kernels.geometry.edge_geometry_kernel`, its sweep
+    :data:`~vertexflow._kernels.t1.t1_sweep_in_place`) and raises ValueError for another.
     Both flags are constants of the compiled kernel, so that :func:`advance`, the kernel
     of a default run, compiles neither the vectorized loop (seconds, see
     :mod:`vertexflow.dynamics.background`) nor the trial flips and inertia tensors (about
@@ -69,6 +69,10 @@ def _advance_kernel(vectorized_trials: bool, any_shape: bool):
         strain ``box[2]`` grows by it and every vertex moves affinely,
         ``x += strain_step * y``.
         """
+        if not any_shape:  # a constant
+            if shape_code != 0:
+                raise ValueError("advance and advance_vectorized serve the edge shape tensor "
+                                 "only; use advance_inertia")
         capacity = log_edge.shape[0]
         n_verts = positions.shape[0]
         # the trials decided before each sweep (the vectorized kernel, rules that test a flip
