@@ -17,7 +17,7 @@ cells again, in which every edge's two half-edges are neighbours (``2k`` and ``2
 The edge pass then writes the two entries of an edge to one cache line, and a T1 trial
 finds the twin's entries next to the edge's: at 10^5 cells the edge and force passes take
 13-20 % and 6-15 % less time than in the block order of the cells' half-edges that
-:meth:`~vertexflow.mesh.Tissue.from_polygons` builds (README, "Speed").  The walk start
+:meth:`~vertexflow.mesh.Tissue.from_polygons` builds (docs/speed.md).  The walk start
 of every cell (``cell_he``) is its smallest half-edge, as T1 flips keep it.
 
 The order is canonical: renumbering a renumbered tissue changes nothing (each cell's walk

@@ -29,7 +29,7 @@ from .geometry import cell_polygons, compute_geometry
 NO_CELL = -1
 #: dtype of every index array of a tissue.  32 bits, not 64: the time step streams these
 #: arrays from memory at 10^4-10^5 cells, where halving them makes a step 12-22 % faster
-#: (README, "Speed"); they address up to 2^31 - 1 half-edges.
+#: (docs/speed.md); they address up to 2^31 - 1 half-edges.
 INDEX = np.int32
 
 
