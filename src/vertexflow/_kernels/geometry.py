@@ -255,7 +255,9 @@ def _geometry_kernel(any_shape: bool):
     """The kernel :data:`geometry_kernel`, or without ``any_shape``
     :data:`edge_geometry_kernel` (the cell pass :data:`edge_cell_shape_kernel`).  The
     closure holds the flag only, not the kernel it calls: numba keys a closure's cache on
-    a pickle of its cells."""
+    a pickle of its cells.  The time step calls this kernel rather than the two passes: with
+    the passes called from its own loop the step at 1000 cells ran 2.5-5 % slower
+    (``benchmarks/versus.py``, the same bits), so the wrapper stays."""
 
     @kernel
     def geometry_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges, box,
