@@ -347,3 +347,16 @@ def with_short_edge(tissue, h, length):
     out.positions[t] = mid + 0.5 * length * u
     out.validate()
     return out
+
+
+def scrambled(tissue, seed=0):
+    """``tissue`` with half-edges and vertices in random order (cells keep their numbers)."""
+    rng = np.random.default_rng(seed)
+    new_h = rng.permutation(tissue.n_half_edges)
+    new_v = rng.permutation(tissue.n_verts)
+    old_h = np.argsort(new_h)
+    old_v = np.argsort(new_v)
+    t = tissue
+    return vf.Tissue(t.positions[old_v], new_v[t.he_src[old_h]], new_v[t.he_tgt[old_h]],
+                     t.he_cell[old_h], new_h[t.he_next[old_h]], new_h[t.he_prev[old_h]],
+                     new_h[t.he_twin[old_h]], new_h[t.cell_he], box=t.box)

@@ -162,25 +162,40 @@ def test_the_thread_count_is_checked():
         vf.Simulation(tissue, model, threads=-1)
 
 
+#: Tissues of the sweep tests: (make, threshold).  In the scrambled 600-cell tissue a
+#: sweep makes about 80 flips, whose edges lie anywhere in the arrays, and the entries of
+#: the edges they move that the sweep has still to visit outgrow ``MOVED_CAPACITY``: the
+#: sweep goes on over every entry.
+SWEEP_TISSUES = {"voronoi": (lambda: vf.voronoi(150, seed=6), 0.15),
+                 "scrambled": (lambda: ref.scrambled(vf.voronoi(600, seed=6)), 0.3)}
+
+
+@pytest.mark.parametrize("sweep", ["t1_sweep", "t1_sweep_in_place"])
+@pytest.mark.parametrize("mesh", SWEEP_TISSUES)
 @pytest.mark.parametrize("rule", ["lengthening", "energy"])
-def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
+def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule, mesh, sweep):
+    """With decisions, a sweep visits the short entries and those of the edges its flips
+    move, and uses every decision no flip has made stale: the flips, mesh and geometry of
+    the sweep that decides every trial itself, bit for bit."""
+    from vertexflow._kernels import t1
     from vertexflow._kernels.t1 import (KEEP, NO_DECISIONS, NO_SHORT, NOT_CANDIDATE, REJECT,
-                                        UNDECIDED, t1_sweep, trial_decisions)
+                                        UNDECIDED, trial_decisions)
     from vertexflow.physics import T1_RULES
 
+    t1_sweep = getattr(t1, sweep)
     model = vf.VertexModel(beta=0.3)
     results = []
     deciders = {"serial": trial_decisions, "threads": parallel.trial_decisions_parallel}
+    make, threshold = SWEEP_TISSUES[mesh]
     for precomputed in (False, "serial", "threads", "undecided"):
-        tissue = vf.voronoi(150, seed=6)
+        tissue = make()
         g = model.geometry(tissue)
         edges = tissue.edges
         eligible = np.zeros(tissue.n_half_edges, np.int8)
-        rule_args = (T1_RULES[rule], 0.15, 0.2)
-        extra = (NO_DECISIONS, NO_DECISIONS, NO_SHORT)
+        rule_args = (T1_RULES[rule], threshold, threshold + 0.05)
+        extra = (NO_DECISIONS, NO_SHORT)
         if precomputed == "undecided":  # every entry listed, none decided: nothing skipped
-            extra = (np.full(edges.shape[0], UNDECIDED, np.int8),
-                     np.zeros(tissue.n_cells, np.int8), np.arange(edges.shape[0]))
+            extra = (np.full(edges.shape[0], UNDECIDED, np.int8), np.arange(edges.shape[0]))
         elif precomputed:
             decisions = np.empty(edges.shape[0], np.int8)
             short = np.empty(edges.shape[0], np.int64)
@@ -193,8 +208,7 @@ def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
             is_short = g.edge_len[edges] < rule_args[1]
             np.testing.assert_array_equal(short[:n], np.flatnonzero(is_short))
             assert np.all(decisions[~is_short] == NOT_CANDIDATE)
-            touched = np.zeros(tissue.n_cells, np.int8)
-            extra = (decisions, touched, short[:n])
+            extra = (decisions, short[:n])
         log = (np.zeros(1000, np.int64), np.zeros((1000, 4), np.int64), np.zeros((1000, 2)),
                np.zeros(1000, np.int64))
         n, bad = t1_sweep(tissue.positions, tissue.he_src, tissue.he_tgt, tissue.he_cell,
@@ -203,8 +217,8 @@ def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule):
                           model.shape_code, g.edge_vec,
                           g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge, g.q_active,
                           *log, 0, 0, *extra)
-        assert not extra[1].any()  # touched is left all zero
-        results.append((n, tissue.positions, tissue.halfedge_table(), g.area, log[1][:n]))
+        results.append((n, tissue.positions, tissue.halfedge_table(), g.area, g.q_edge,
+                        log[1][:n]))
     assert results[0][0] > 5, "too few flips: the test checks little"
     for other in results[1:]:
         for a, b in zip(results[0], other):
@@ -244,3 +258,15 @@ def test_threaded_trials_list_and_decide_the_short_edges_of_many_blocks_as_one_t
                         eligible, T1_RULES["lengthening"], threshold, 1.5 * threshold,
                         model.vector, g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter,
                         g.q_edge, decisions, short[:-1])
+
+
+@pytest.mark.parametrize("kernel", [integrate.advance_vectorized, parallel.advance_parallel])
+def test_the_steps_that_decide_trials_beforehand_ask_for_ordered_edges(kernel):
+    """Their sweeps find the entry of an edge by a binary search in ``edges``: a list out of
+    order is an error, not wrong flips."""
+    tissue = vf.voronoi(80, seed=6)
+    tissue.__dict__["_edges"] = tissue.edges[::-1].copy()  # the cached Tissue.edges
+    sim = vf.Simulation(tissue, vf.VertexModel(beta=0.45))
+    sim._kernel = lambda: kernel
+    with pytest.raises(ValueError, match="edges must be ascending"):
+        sim.run(1)

@@ -10,24 +10,11 @@ import vertexflow as vf
 from vertexflow import defaults
 
 
-def _scrambled(tissue, seed=0):
-    """``tissue`` with half-edges and vertices in random order (cells keep their numbers)."""
-    rng = np.random.default_rng(seed)
-    new_h = rng.permutation(tissue.n_half_edges)
-    new_v = rng.permutation(tissue.n_verts)
-    old_h = np.argsort(new_h)
-    old_v = np.argsort(new_v)
-    t = tissue
-    return vf.Tissue(t.positions[old_v], new_v[t.he_src[old_h]], new_v[t.he_tgt[old_h]],
-                     t.he_cell[old_h], new_h[t.he_next[old_h]], new_h[t.he_prev[old_h]],
-                     new_h[t.he_twin[old_h]], new_h[t.cell_he], box=t.box)
-
-
 @pytest.mark.parametrize("make", [lambda: vf.voronoi(40, seed=2),
                                   lambda: ref.free_square_sheet(3, noise=0.05, seed=1)])
 def test_renumbering_keeps_the_tissue_and_puts_it_in_cell_order(make):
     original = make()
-    tissue = _scrambled(original)
+    tissue = ref.scrambled(original)
     before_areas = ref.areas(tissue)
     model = vf.VertexModel(beta=0.3)
     forces = model.forces(tissue)
@@ -59,7 +46,7 @@ def test_renumbering_keeps_the_tissue_and_puts_it_in_cell_order(make):
 
 
 def test_edges_follow_the_new_numbers():
-    tissue = _scrambled(vf.voronoi(30, seed=4))
+    tissue = ref.scrambled(vf.voronoi(30, seed=4))
     tissue.edges  # cached before
     tissue.renumber()
     expected = np.flatnonzero(tissue.he_twin > np.arange(tissue.n_half_edges))
@@ -73,7 +60,7 @@ def small_renumbered(monkeypatch):
 
 
 def test_a_run_that_renumbers_resumes_bit_for_bit(small_renumbered):
-    tissue = _scrambled(vf.voronoi(150, seed=4))
+    tissue = ref.scrambled(vf.voronoi(150, seed=4))
     model = vf.VertexModel(beta=0.45)
     straight = tissue.copy()
     sim = vf.Simulation(straight, model)
@@ -92,7 +79,7 @@ def test_a_run_that_renumbers_resumes_bit_for_bit(small_renumbered):
 
 
 def test_small_tissues_are_never_renumbered():
-    tissue = _scrambled(vf.hexagonal(100, seed=1))  # no short edge: no flip
+    tissue = ref.scrambled(vf.hexagonal(100, seed=1))  # no short edge: no flip
     table = tissue.halfedge_table()
     sim = vf.Simulation(tissue, vf.VertexModel(beta=0.1))
     sim.run(100)  # from step 0, a multiple of RENUMBER_EVERY

@@ -191,7 +191,7 @@ def _sweep(kernel, tissue, model, rule, edges, new_length):
                   np.zeros(tissue.n_half_edges, np.int8), tissue.box.vector, T1_RULES[rule],
                   0.15, new_length, model.vector, model.shape_code, geom.edge_vec,
                   geom.edge_len, geom.edge_inv, geom.area, geom.perimeter, geom.q_edge,
-                  geom.q_active, *log, 0, 0, NO_DECISIONS, NO_DECISIONS, NO_SHORT)
+                  geom.q_active, *log, 0, 0, NO_DECISIONS, NO_SHORT)
     return n, geom, log[1][:n]
 
 

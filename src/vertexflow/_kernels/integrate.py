@@ -29,7 +29,8 @@ from . import kernel
 
 from .forces import distribute_forces, model_cell_coefficients
 from .geometry import edge_geometry_kernel, geometry_kernel
-from .t1 import t1_sweep, t1_sweep_in_place, trial_decisions, trials_in_place
+from .t1 import (require_listed_edges, t1_sweep, t1_sweep_in_place, trial_decisions,
+                 trials_in_place)
 
 
 #: Status codes returned by :func:`advance`.
@@ -80,8 +81,8 @@ def _advance_kernel(vectorized_trials: bool, any_shape: bool):
         decided = vectorized_trials and trials_in_place(t1_rule, shape_code)
         decisions = np.empty(edges.shape[0] if decided else 0, dtype=np.int8)
         short = np.empty(edges.shape[0] if decided else 0, dtype=np.int64)
-        touched = np.empty(cell_he.shape[0] if decided else 0, dtype=np.int8)
-        touched[:] = 0  # not np.zeros: one library routine fewer to compile
+        if decided:
+            require_listed_edges(edges, he_twin)
         area_stress = np.empty((cell_he.shape[0], 3))
         tension = np.empty(cell_he.shape[0])
         forces = np.empty((n_verts, 2))
@@ -118,7 +119,7 @@ def _advance_kernel(vectorized_trials: bool, any_shape: bool):
                                              shape_code, edge_vec, edge_len, edge_inv, area,
                                              perimeter, q_edge, q_active, log_edge, log_cells,
                                              log_xy, log_step, n_logged, first_step + k,
-                                             decisions, touched, short[:n_listed])
+                                             decisions, short[:n_listed])
                 else:
                     n_logged, bad = t1_sweep_in_place(positions, he_src, he_tgt, he_cell,
                                                       he_next, he_prev, he_twin, cell_he, edges,
@@ -127,7 +128,7 @@ def _advance_kernel(vectorized_trials: bool, any_shape: bool):
                                                       edge_vec, edge_len, edge_inv, area,
                                                       perimeter, q_edge, q_active, log_edge,
                                                       log_cells, log_xy, log_step, n_logged,
-                                                      first_step + k, decisions, touched,
+                                                      first_step + k, decisions,
                                                       short[:n_listed])
                 if bad >= 0:
                     return k, BAD_CELL, bad, n_logged

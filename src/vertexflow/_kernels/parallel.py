@@ -40,7 +40,8 @@ from .forces import edge_force
 from .geometry import _inertia_q
 from .integrate import BAD_CELL, LOG_FULL, OK
 from .memory import require_columns
-from .t1 import _decide_block, short_entries, t1_sweep, trials_in_place
+from .t1 import (_decide_block, require_listed_edges, short_entries, t1_sweep,
+                 trials_in_place)
 
 # numba inlines these into the parallel loops (LLVM does not inline calls there, and a
 # call per edge or cell passing arrays costs more than the work); the edge's twin calls
@@ -265,7 +266,8 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
     trials = trials_in_place(t1_rule, shape_code)
     decisions = np.empty(edges.shape[0] if trials else 0, dtype=np.int8)
     short = np.empty(edges.shape[0] if trials else 0, dtype=np.int64)
-    touched = np.zeros(cell_he.shape[0], dtype=np.int8)
+    if trials:
+        require_listed_edges(edges, he_twin)
     if table_ready[0] == 0:
         outgoing_half_edges(he_src, he_twin, edges, vert_start, vert_out)
         table_ready[0] = 1
@@ -290,7 +292,7 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
                                      t1_threshold, t1_new_length, params, shape_code, edge_vec,
                                      edge_len, edge_inv, area, perimeter, q_edge, q_active,
                                      log_edge, log_cells, log_xy, log_step, n_logged,
-                                     first_step + k, decisions, touched, short[:n_listed])
+                                     first_step + k, decisions, short[:n_listed])
             if n_logged > n_before:  # flips change which half-edges leave their vertices
                 update_outgoing(he_src, he_prev, he_twin, log_edge[n_before:n_logged],
                                 vert_start, vert_out)

@@ -214,8 +214,8 @@ def flip_edge(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cel
     return mx, my
 
 
-#: ``decisions`` and ``touched`` of a :func:`t1_sweep` called from Python with no trial
-#: decided beforehand (kernels allocate their own empty array).
+#: ``decisions`` of a :func:`t1_sweep` called from Python with no trial decided beforehand
+#: (kernels allocate their own empty array).
 NO_DECISIONS = np.zeros(0, dtype=np.int8)
 
 #: ``short`` of such a :func:`t1_sweep`.
@@ -225,6 +225,10 @@ NO_SHORT = np.zeros(0, dtype=np.int64)
 #: to reject it, no trial was made, or the edge was found no candidate (not short, or not
 #: eligible).
 KEEP, REJECT, UNDECIDED, NOT_CANDIDATE = 1, 0, -1, -2
+
+#: Entries of edges a flip moved that a :func:`t1_sweep` with decisions keeps to visit (four
+#: a flip, visited as the sweep reaches them); with more, it visits every later entry.
+MOVED_CAPACITY = 64
 
 #: States of the eligibility memo of :func:`t1_sweep`.
 UNKNOWN, ELIGIBLE, INELIGIBLE = 0, 1, 2
@@ -239,19 +243,70 @@ def trials_in_place(rule, shape_code):
     return (rule == LENGTHENING or rule == ENERGY) and shape_code == 0
 
 
-@inner_kernel
-def _forget_eligibility(he_next, he_twin, cell_he, cells, eligible):
-    """Mark unknown the eligibility of every edge of the four ``cells`` of a flip just made.
+@_scalar
+def _entry(edges, h):
+    """The index of ``h`` in ``edges`` (ascending), or -1 if it is not there: ``h // 2``
+    in the pair order of renumbered tissues (:mod:`~vertexflow._kernels.order`, where
+    ``edges`` is 0, 2, 4, ...), else a binary search."""
+    guess = h >> 1
+    if guess < edges.shape[0] and edges[guess] == h:
+        return guess
+    lo = 0
+    hi = edges.shape[0]
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if edges[mid] < h:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo if lo < edges.shape[0] and edges[lo] == h else -1
 
-    A flip changes the sides of C1..C4 and the ``prev``/``next`` links and cells around
-    its two vertices, whose edges all belong to C1..C4; vertex degrees do not change.  So
-    :func:`can_flip` can change only for edges of these cells (both half-edges)."""
+
+@inner_kernel
+def require_listed_edges(edges, he_twin):
+    """Raise ``ValueError`` unless ``edges`` is ascending and lists each edge as its
+    half-edge ``h < twin[h]``, as :attr:`~vertexflow.mesh.Tissue.edges` does: a sweep with
+    decisions (:func:`t1_sweep`) finds entries by a binary search (:func:`_entry`)."""
+    for k in range(edges.shape[0]):
+        h = edges[k]
+        if he_twin[h] <= h or (k > 0 and edges[k - 1] >= h):
+            raise ValueError("edges must be ascending, each edge as its half-edge h < twin[h] "
+                             "(Tissue.edges)")
+
+
+@inner_kernel
+def _forget_stale(he_next, he_prev, he_twin, cell_he, cells, eligible, edges, decisions):
+    """Forget what the flip just made (of the four ``cells``) has made stale.
+
+    * The eligibility memo of every edge of the four cells (both half-edges): a flip
+      changes the sides of C1..C4 and the ``prev``/``next`` links and cells around its two
+      vertices, whose edges all belong to C1..C4; vertex degrees do not change.  So
+      :func:`can_flip` can change only for edges of these cells.
+    * Unless ``decisions`` is empty: the decision (:func:`trial_decisions`) of every edge
+      with an end at a vertex of the four cells, marked ``UNDECIDED``.  A trial reads the
+      edge's four cells C1..C4 (the two beside it and one more at each end, since both
+      ends of an eligible edge are three-fold), its own vector and those of the edges at
+      its ends; an edge whose four cells include one of the flip's has an end at a vertex
+      of that cell, and so does every edge whose vector or links the flip changed (the
+      five at its two vertices) or whose eligibility it may change (an edge of the four
+      cells).  ``edges`` (ascending, each edge as its half-edge ``h < twin[h]``) gives
+      the entry of an edge (:func:`_entry`)."""
+    forget_decisions = decisions.shape[0] > 0
     for k in range(4):
         h0 = cell_he[cells[k]]
         g = h0
         while True:
             eligible[g] = UNKNOWN
             eligible[he_twin[g]] = UNKNOWN
+            if forget_decisions:  # every edge leaving the source of g
+                s = g
+                while True:
+                    e = _entry(edges, min(s, he_twin[s]))
+                    if e >= 0:
+                        decisions[e] = UNDECIDED
+                    s = he_twin[he_prev[s]]
+                    if s == g:
+                        break
             g = he_next[g]
             if g == h0:
                 break
@@ -771,8 +826,7 @@ def _t1_sweep_kernel(any_shape: bool):
     def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
                  eligible, box, rule, threshold, new_length, params, shape_code,
                  edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
-                 log_edge, log_cells, log_xy, log_step, n_logged, step, decisions, touched,
-                 short):
+                 log_edge, log_cells, log_xy, log_step, n_logged, step, decisions, short):
         """Apply the T1 ``rule`` (a code of :data:`T1_RULES`) to every eligible edge shorter
         than ``threshold``; append each flip made to the log, with the time step ``step``.
 
@@ -780,7 +834,7 @@ def _t1_sweep_kernel(any_shape: bool):
         per half-edge) memoises :func:`can_flip` across sweeps (``UNKNOWN``, ``ELIGIBLE``,
         ``INELIGIBLE``): it depends on the topology only, so a collapsed edge tested at every
         step walks its cells once; every flip made forgets the edges of its four cells
-        (:func:`_forget_eligibility`).  Pass zeros for a mesh the memo has not seen.
+        (:func:`_forget_stale`).  Pass zeros for a mesh the memo has not seen.
 
         ``edge_vec``, ``edge_len`` and the other geometry arrays hold the geometry at the
         start of the sweep; the geometry around every flip (and every tried and undone flip)
@@ -797,17 +851,21 @@ def _t1_sweep_kernel(any_shape: bool):
         which decides them a chunk at a time in a vectorized loop, three to four times faster
         than the sweep's one-by-one trials; the threaded time step of large tissues does so
         before every sweep).
-        It is used for a candidate none of whose four cells a flip of this sweep has changed
-        (``touched``, int8 per cell, all zero on entry and on return): every input of the
-        trial (the five edge vectors at h, the four cells, the links of h) belongs to those
-        cells, so the decision is the one the sweep would compute, and the sweep is the same
-        bit for bit with or without them.  Until the sweep's first flip, the sweep visits only
-        the entries of ``short`` (int64: with decisions, the entries of ``edges`` whose edge
-        was short when they were decided, in increasing order, :func:`trial_decisions`;
-        every other entry must be ``NOT_CANDIDATE``) and passes over those without a decision
-        to keep at once (the mesh is the one decided on); after it, every later entry of
-        ``edges``.  So the serial sweep of a large tissue with few flips is little more than
-        a pass over its short edges.
+        Every flip made marks ``UNDECIDED`` the decisions it may have made stale, those of
+        the edges with an end at a vertex of its four cells (:func:`_forget_stale`), so a
+        decision left is the one the sweep would compute: every input of the trial (the five
+        edge vectors at h, the four cells, the links of h) is as it was decided on, and the
+        sweep makes the same flips bit for bit with or without decisions.  With decisions
+        the sweep visits only the entries of ``short`` (int64: the entries of ``edges``
+        whose edge was short when they were decided, in increasing order,
+        :func:`trial_decisions`) and passes over those decided not to flip at once; and
+        after each flip, the later entries of the four other edges at its two vertices, the
+        only edges a flip lengthens or shortens.  So ``edges`` must be ascending, each
+        edge as its half-edge ``h < twin[h]`` (as ``Tissue.edges``; the sweep finds entries
+        by a binary search), and ``short`` must list every entry whose edge is shorter than
+        ``threshold``.  The serial sweep of a large tissue with a few flips is then a pass
+        over its short edges (it was a pass over all edges after the first flip: 3.5 ms of
+        a 10^5-cell step when the flip came first).
         """
         if not any_shape:  # a constant
             if shape_code != 0:
@@ -830,19 +888,32 @@ def _t1_sweep_kernel(any_shape: bool):
         thr2 = threshold * threshold
         inv_length = 1.0 / new_length
         bad = -1
-        n_start = n_logged
         precomputed = decisions.shape[0] > 0
         in_place = trials_in_place(rule, shape_code)
-        j = 0  # the next entry of short, while no flip is made
+        # with decisions, the entries visited are those of short and those of the edges at
+        # the vertices of the flips made (moved[first_moved:n_moved], ascending, all after
+        # the current entry k); without (or once moved is full), every entry
+        listed = precomputed
+        moved = np.empty(MOVED_CAPACITY, dtype=np.int64)
+        first_moved = 0
+        n_moved = 0
+        j = 0  # the next entry of short
         k = -1
         while True:
             if n_logged >= capacity:
                 break
-            if precomputed and n_logged == n_start:  # no flip yet: the mesh decided on
-                if j == short.shape[0]:
+            if listed:  # the smaller of the next entries of short and moved
+                if j < short.shape[0] and (first_moved == n_moved
+                                           or short[j] <= moved[first_moved]):
+                    k = short[j]
+                    j += 1
+                    if first_moved < n_moved and moved[first_moved] == k:
+                        first_moved += 1
+                elif first_moved < n_moved:
+                    k = moved[first_moved]
+                    first_moved += 1
+                else:
                     break
-                k = short[j]
-                j += 1
                 if decisions[k] == REJECT or decisions[k] == NOT_CANDIDATE:
                     continue
             else:
@@ -874,8 +945,7 @@ def _t1_sweep_kernel(any_shape: bool):
             if rule == DOUBLE:
                 length = 2.0 * np.sqrt(length2)
             if tested and in_place:  # the edge tensor: decide without touching the mesh
-                if precomputed and decisions[k] >= 0 and not (
-                        touched[c1] or touched[c2] or touched[c3] or touched[c4]):
+                if precomputed and decisions[k] >= 0:  # still valid (_forget_stale)
                     keep = decisions[k] == KEEP
                 else:
                     keep = _keeps_flip(rule, length, inv_length, model,
@@ -926,7 +996,25 @@ def _t1_sweep_kernel(any_shape: bool):
                 continue
             if not tested and flip_bad >= 0 and bad < 0:
                 bad = flip_bad
-            _forget_eligibility(he_next, he_twin, cell_he, cells, eligible)
+            _forget_stale(he_next, he_prev, he_twin, cell_he, cells, eligible, edges, decisions)
+            if listed and n_moved + 4 > MOVED_CAPACITY:  # to the front
+                for i in range(first_moved, n_moved):
+                    moved[i - first_moved] = moved[i]
+                n_moved -= first_moved
+                first_moved = 0
+                listed = n_moved + 4 <= MOVED_CAPACITY  # else every later entry from now on
+            if listed:  # the later entries of the four other edges at the flip's vertices
+                for i in range(2, 6):
+                    g = local[i]
+                    e = _entry(edges, min(g, he_twin[g]))
+                    at = n_moved  # where e goes in order (not at all if it is there)
+                    while at > first_moved and moved[at - 1] > e:
+                        at -= 1
+                    if e > k and (at == first_moved or moved[at - 1] != e):
+                        for m in range(n_moved, at, -1):
+                            moved[m] = moved[m - 1]
+                        moved[at] = e
+                        n_moved += 1
             log_edge[n_logged] = h
             log_cells[n_logged, 0] = c1
             log_cells[n_logged, 1] = c2
@@ -936,13 +1024,6 @@ def _t1_sweep_kernel(any_shape: bool):
             log_xy[n_logged, 1] = my
             log_step[n_logged] = step
             n_logged += 1
-            if precomputed:
-                for i in range(4):
-                    touched[cells[i]] = 1
-        if precomputed:
-            for j in range(n_start, n_logged):
-                for i in range(4):
-                    touched[log_cells[j, i]] = 0
         return n_logged, bad
 
     return t1_sweep

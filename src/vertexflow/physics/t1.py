@@ -175,7 +175,7 @@ def apply_t1_rule(tissue, model, rule: str = DEFAULT_T1_RULE, threshold: float =
                     model.vector, model.shape_code, geom.edge_vec, geom.edge_len, geom.edge_inv,
                     geom.area, geom.perimeter, geom.q_edge, geom.q_active,
                     log_edge, log_cells, log_xy, np.zeros(capacity, dtype=np.int64), 0, 0,
-                    NO_DECISIONS, NO_DECISIONS, NO_SHORT)
+                    NO_DECISIONS, NO_SHORT)
     return log_cells[:n].copy()
 
 
