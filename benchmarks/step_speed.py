@@ -30,7 +30,13 @@ Steady state.  At beta = 0.3 the honeycomb (seed 1, noise 0.01) takes about 6 * 
 steps (t = 600) to reach the rhombile regime's steady number of collapsed edges (about
 600 of 3000 at N = 1000); at 0.45, about 10^4.  N = 100 and 1000 are therefore warmed
 up for ``--warmup`` steps; the larger tissues are periodic tilings (5 x 2 and 10 x 10)
-of the warmed-up 1000-cell tissue, so they start in the same state per cell.
+of the warmed-up 1000-cell tissue, so they start in the same state per cell.  The tiles
+of a tiling are copies, which would flip at the same steps (a burst of 100 flips at
+10^5 cells every 50 steps or so, where a run flips about twice a step): every vertex is
+therefore moved by independent noise of ``TILE_NOISE`` (a third of Delta_T1) and the
+tiling run for ``TILE_STEPS`` steps, after which its flips are spread over the steps as a
+run's (at 10^4 cells and beta = 0.45: at most 3 flips a step, about 0.2 a step, and the
+number of short edges back to that of the tiles within 1000 steps).
 ``--states DIR`` keeps the warmed-up tissues (pickles) for the next run.
 
 Usage::
@@ -63,6 +69,10 @@ from vertexflow.dynamics import Simulation, background, prepare_stress_free  # n
 
 #: Tilings of the 1000-cell tissue that give the larger sizes.
 TILINGS = {10_000: (5, 2), 100_000: (10, 10)}
+
+#: Noise on every vertex of a tiling and the steps it then runs, so that its tiles stop
+#: flipping at the same steps (see the module docstring).
+TILE_NOISE, TILE_STEPS = 3e-3, 2000
 
 
 @njit(cache=True, error_model="numpy")
@@ -153,11 +163,15 @@ def warmed(n: int, beta: float, steps: int,
     """The tissue of ``n`` cells at ``beta`` after ``steps`` warm-up steps (see the module
     docstring), loaded from ``states`` when it holds it."""
     model = vf.VertexModel(beta=beta)
-    path = states / f"n{n}_beta{beta}_w{steps}.pkl" if states else None
+    name = f"n{n}_beta{beta}_w{steps}" + (f"_t{TILE_STEPS}" if n in TILINGS else "")
+    path = states / f"{name}.pkl" if states else None
     if path and path.exists():
         return pickle.loads(path.read_bytes()), model
     if n in TILINGS:
         tissue = tile(warmed(1000, beta, steps, states)[0], *TILINGS[n])
+        rng = np.random.default_rng(1)
+        tissue.positions += TILE_NOISE * rng.standard_normal(tissue.positions.shape)
+        Simulation(tissue, model).run(TILE_STEPS)
     else:
         tissue = vf.hexagonal(n, seed=1)
         prepare_stress_free(tissue, model)
