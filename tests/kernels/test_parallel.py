@@ -162,21 +162,23 @@ def test_the_thread_count_is_checked():
         vf.Simulation(tissue, model, threads=-1)
 
 
-#: Tissues of the sweep tests: (make, threshold).  In the scrambled 600-cell tissue a
-#: sweep makes about 80 flips, whose edges lie anywhere in the arrays, and the entries of
-#: the edges they move that the sweep has still to visit outgrow ``MOVED_CAPACITY``: the
-#: sweep goes on over every entry.
+#: Tissues of the sweep tests: (make, threshold).  With thresholds this large, flips make
+#: edges short that were not (which a sweep with decisions then visits besides its short
+#: list) and, in both tissues, two at once (after which it visits every later entry); in
+#: the scrambled 600-cell tissue a sweep makes about 80 flips, whose edges lie anywhere in
+#: the arrays.
 SWEEP_TISSUES = {"voronoi": (lambda: vf.voronoi(150, seed=6), 0.15),
                  "scrambled": (lambda: ref.scrambled(vf.voronoi(600, seed=6)), 0.3)}
 
 
-@pytest.mark.parametrize("sweep", ["t1_sweep", "t1_sweep_in_place"])
+@pytest.mark.parametrize("sweep", ["t1_sweep", "t1_sweep_decided", "t1_sweep_in_place"])
 @pytest.mark.parametrize("mesh", SWEEP_TISSUES)
 @pytest.mark.parametrize("rule", ["lengthening", "energy"])
 def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule, mesh, sweep):
-    """With decisions, a sweep visits the short entries and those of the edges its flips
-    move, and uses every decision no flip has made stale: the flips, mesh and geometry of
-    the sweep that decides every trial itself, bit for bit."""
+    """With decisions, a sweep visits the short entries and the edges its flips make short,
+    and uses every decision no flip has made stale: the flips, mesh and geometry of the
+    sweep that decides every trial itself, bit for bit (t1_sweep_in_place, the cold
+    start's sweep, ignores the decisions)."""
     from vertexflow._kernels import t1
     from vertexflow._kernels.t1 import (KEEP, NO_DECISIONS, NO_SHORT, NOT_CANDIDATE, REJECT,
                                         UNDECIDED, trial_decisions)

@@ -226,10 +226,6 @@ NO_SHORT = np.zeros(0, dtype=np.int64)
 #: eligible).
 KEEP, REJECT, UNDECIDED, NOT_CANDIDATE = 1, 0, -1, -2
 
-#: Entries of edges a flip moved that a :func:`t1_sweep` with decisions keeps to visit (four
-#: a flip, visited as the sweep reaches them); with more, it visits every later entry.
-MOVED_CAPACITY = 64
-
 #: States of the eligibility memo of :func:`t1_sweep`.
 UNKNOWN, ELIGIBLE, INELIGIBLE = 0, 1, 2
 
@@ -275,41 +271,73 @@ def require_listed_edges(edges, he_twin):
 
 
 @inner_kernel
-def _forget_stale(he_next, he_prev, he_twin, cell_he, cells, eligible, edges, decisions):
-    """Forget what the flip just made (of the four ``cells``) has made stale.
+def _forget_eligibility(he_next, he_twin, cell_he, cells, eligible):
+    """Mark unknown the eligibility of every edge of the four ``cells`` of a flip just made.
 
-    * The eligibility memo of every edge of the four cells (both half-edges): a flip
-      changes the sides of C1..C4 and the ``prev``/``next`` links and cells around its two
-      vertices, whose edges all belong to C1..C4; vertex degrees do not change.  So
-      :func:`can_flip` can change only for edges of these cells.
-    * Unless ``decisions`` is empty: the decision (:func:`trial_decisions`) of every edge
-      with an end at a vertex of the four cells, marked ``UNDECIDED``.  A trial reads the
-      edge's four cells C1..C4 (the two beside it and one more at each end, since both
-      ends of an eligible edge are three-fold), its own vector and those of the edges at
-      its ends; an edge whose four cells include one of the flip's has an end at a vertex
-      of that cell, and so does every edge whose vector or links the flip changed (the
-      five at its two vertices) or whose eligibility it may change (an edge of the four
-      cells).  ``edges`` (ascending, each edge as its half-edge ``h < twin[h]``) gives
-      the entry of an edge (:func:`_entry`)."""
-    forget_decisions = decisions.shape[0] > 0
+    A flip changes the sides of C1..C4 and the ``prev``/``next`` links and cells around
+    its two vertices, whose edges all belong to C1..C4; vertex degrees do not change.  So
+    :func:`can_flip` can change only for edges of these cells (both half-edges)."""
     for k in range(4):
         h0 = cell_he[cells[k]]
         g = h0
         while True:
             eligible[g] = UNKNOWN
             eligible[he_twin[g]] = UNKNOWN
-            if forget_decisions:  # every edge leaving the source of g
-                s = g
-                while True:
-                    e = _entry(edges, min(s, he_twin[s]))
-                    if e >= 0:
-                        decisions[e] = UNDECIDED
-                    s = he_twin[he_prev[s]]
-                    if s == g:
-                        break
             g = he_next[g]
             if g == h0:
                 break
+
+
+@inner_kernel
+def _forget_decisions(he_next, he_prev, he_twin, cell_he, cells, local, k, edges, decisions,
+                      short, edge_len, threshold):
+    """For a sweep with decisions (:func:`t1_sweep`), which visits the entries of
+    ``short`` only: forget the decisions the flip of the entry ``k`` of ``edges`` just made
+    (of the four ``cells``; its half-edges ``local``, :func:`_local_half_edges`) has made
+    stale, and return the entry the sweep must visit besides (-1 for none, -2 for more
+    than one).
+
+    * The decision of every edge with an end at a vertex of the four cells is marked
+      ``UNDECIDED``.  A trial reads the edge's four cells C1..C4 (the two beside it and one
+      more at each end, since both ends of an eligible edge are three-fold), its own
+      vector and those of the edges at its ends; an edge whose four cells include one of
+      the flip's has an end at a vertex of that cell, and so does every edge whose vector
+      or links the flip changed (the five at its two vertices) or whose eligibility it may
+      change (an edge of the four cells, :func:`_forget_eligibility`).
+    * The flip lengthens or shortens only the four other edges at its two vertices
+      (``local[2:6]``).  One that is now shorter than ``threshold``, comes after ``k``
+      and is not in ``short`` (ascending entries) is the entry returned.  (In default
+      runs at 1000 and 10^4 cells, 0.3-9 % of the flips make one: the flip moves its
+      vertices by about the T1 threshold, and the edges beside a collapsed one are mostly
+      collapsed too, or much longer.)
+
+    ``edges`` (ascending, each edge as its half-edge ``h < twin[h]``) gives the entry of
+    an edge (:func:`_entry`)."""
+    for c in range(4):
+        h0 = cell_he[cells[c]]
+        g = h0
+        while True:
+            s = g  # every edge leaving the source of g
+            while True:
+                e = _entry(edges, min(s, he_twin[s]))
+                if e >= 0:
+                    decisions[e] = UNDECIDED
+                s = he_twin[he_prev[s]]
+                if s == g:
+                    break
+            g = he_next[g]
+            if g == h0:
+                break
+    found = -1
+    for i in range(2, 6):
+        g = local[i]
+        if edge_len[g] < threshold:
+            e = _entry(edges, min(g, he_twin[g]))
+            if e > k and _entry(short, e) < 0:
+                if found >= 0 and found != e:
+                    return -2
+                found = e
+    return found
 
 
 #: Half-edges whose connectivity a flip of ``h`` changes (see :func:`_local_half_edges`).
@@ -814,13 +842,16 @@ def trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, t
     return n
 
 
-def _t1_sweep_kernel(any_shape: bool):
-    """The kernel :data:`t1_sweep`, or without ``any_shape`` :data:`t1_sweep_in_place`,
-    which serves the edge shape tensor only: it decides every trial in place
-    (:func:`trials_in_place`) and so compiles neither the code that makes, measures and
-    undoes a trial flip (the lengthening and energy rules with an inertia tensor) nor the
-    inertia tensors, about 1.4 s less of every cold start, whose default run uses the edge
-    tensor.  ``any_shape`` is a constant of the compiled kernel."""
+def _t1_sweep_kernel(any_shape: bool, with_decisions: bool):
+    """The kernel :data:`t1_sweep`; without ``any_shape`` one that serves the edge shape
+    tensor only: it decides every trial in place (:func:`trials_in_place`) and so
+    compiles neither the code that makes, measures and undoes a trial flip (the
+    lengthening and energy rules with an inertia tensor) nor the inertia tensors, about
+    1.4 s less of every cold start, whose default run uses the edge tensor.  Without
+    ``with_decisions`` the kernel ignores ``decisions`` and ``short`` and decides every
+    trial itself (the same flips), and compiles none of the code that keeps decisions
+    valid across flips (:func:`_forget_decisions`): the sweep of the cold start's time
+    step, which has none.  Both flags are constants of the compiled kernel."""
 
     @kernel
     def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
@@ -834,7 +865,7 @@ def _t1_sweep_kernel(any_shape: bool):
         per half-edge) memoises :func:`can_flip` across sweeps (``UNKNOWN``, ``ELIGIBLE``,
         ``INELIGIBLE``): it depends on the topology only, so a collapsed edge tested at every
         step walks its cells once; every flip made forgets the edges of its four cells
-        (:func:`_forget_stale`).  Pass zeros for a mesh the memo has not seen.
+        (:func:`_forget_eligibility`).  Pass zeros for a mesh the memo has not seen.
 
         ``edge_vec``, ``edge_len`` and the other geometry arrays hold the geometry at the
         start of the sweep; the geometry around every flip (and every tried and undone flip)
@@ -852,20 +883,21 @@ def _t1_sweep_kernel(any_shape: bool):
         than the sweep's one-by-one trials; the threaded time step of large tissues does so
         before every sweep).
         Every flip made marks ``UNDECIDED`` the decisions it may have made stale, those of
-        the edges with an end at a vertex of its four cells (:func:`_forget_stale`), so a
+        the edges with an end at a vertex of its four cells (:func:`_forget_decisions`), so a
         decision left is the one the sweep would compute: every input of the trial (the five
         edge vectors at h, the four cells, the links of h) is as it was decided on, and the
         sweep makes the same flips bit for bit with or without decisions.  With decisions
         the sweep visits only the entries of ``short`` (int64: the entries of ``edges``
         whose edge was short when they were decided, in increasing order,
-        :func:`trial_decisions`) and passes over those decided not to flip at once; and
-        after each flip, the later entries of the four other edges at its two vertices, the
-        only edges a flip lengthens or shortens.  So ``edges`` must be ascending, each
-        edge as its half-edge ``h < twin[h]`` (as ``Tissue.edges``; the sweep finds entries
-        by a binary search), and ``short`` must list every entry whose edge is shorter than
-        ``threshold``.  The serial sweep of a large tissue with a few flips is then a pass
-        over its short edges (it was a pass over all edges after the first flip: 3.5 ms of
-        a 10^5-cell step when the flip came first).
+        :func:`trial_decisions`) and passes over those decided not to flip at once, also
+        after a flip; besides, it visits an edge a flip has made short that ``short`` does
+        not hold (:func:`_forget_decisions`), and if there are two such at once, every later
+        entry.  So ``edges`` must
+        be ascending, each edge as its half-edge ``h < twin[h]`` (as ``Tissue.edges``; the
+        sweep finds entries by a binary search), and ``short`` must list every entry whose
+        edge is shorter than ``threshold``.  The serial sweep of a large tissue with a few
+        flips is then a pass over its short edges (it was a pass over all edges after the
+        first flip: 3.5 ms of a 10^5-cell step when the flip came first).
         """
         if not any_shape:  # a constant
             if shape_code != 0:
@@ -889,31 +921,27 @@ def _t1_sweep_kernel(any_shape: bool):
         inv_length = 1.0 / new_length
         bad = -1
         precomputed = decisions.shape[0] > 0
+        if not with_decisions:  # a constant
+            precomputed = False  # the sweep decides every trial itself: the same flips
         in_place = trials_in_place(rule, shape_code)
-        # with decisions, the entries visited are those of short and those of the edges at
-        # the vertices of the flips made (moved[first_moved:n_moved], ascending, all after
-        # the current entry k); without (or once moved is full), every entry
+        # with decisions, visit the entries of short and the one a flip made short
+        # (pending), in order; else (or after a flip that made more short) every entry
         listed = precomputed
-        moved = np.empty(MOVED_CAPACITY, dtype=np.int64)
-        first_moved = 0
-        n_moved = 0
+        pending = -1
         j = 0  # the next entry of short
         k = -1
         while True:
             if n_logged >= capacity:
                 break
-            if listed:  # the smaller of the next entries of short and moved
-                if j < short.shape[0] and (first_moved == n_moved
-                                           or short[j] <= moved[first_moved]):
+            if listed:
+                if pending >= 0 and (j == short.shape[0] or pending < short[j]):
+                    k = pending
+                    pending = -1
+                elif j == short.shape[0]:
+                    break
+                else:
                     k = short[j]
                     j += 1
-                    if first_moved < n_moved and moved[first_moved] == k:
-                        first_moved += 1
-                elif first_moved < n_moved:
-                    k = moved[first_moved]
-                    first_moved += 1
-                else:
-                    break
                 if decisions[k] == REJECT or decisions[k] == NOT_CANDIDATE:
                     continue
             else:
@@ -945,7 +973,7 @@ def _t1_sweep_kernel(any_shape: bool):
             if rule == DOUBLE:
                 length = 2.0 * np.sqrt(length2)
             if tested and in_place:  # the edge tensor: decide without touching the mesh
-                if precomputed and decisions[k] >= 0:  # still valid (_forget_stale)
+                if precomputed and decisions[k] >= 0:  # still valid (_forget_decisions)
                     keep = decisions[k] == KEEP
                 else:
                     keep = _keeps_flip(rule, length, inv_length, model,
@@ -996,25 +1024,15 @@ def _t1_sweep_kernel(any_shape: bool):
                 continue
             if not tested and flip_bad >= 0 and bad < 0:
                 bad = flip_bad
-            _forget_stale(he_next, he_prev, he_twin, cell_he, cells, eligible, edges, decisions)
-            if listed and n_moved + 4 > MOVED_CAPACITY:  # to the front
-                for i in range(first_moved, n_moved):
-                    moved[i - first_moved] = moved[i]
-                n_moved -= first_moved
-                first_moved = 0
-                listed = n_moved + 4 <= MOVED_CAPACITY  # else every later entry from now on
-            if listed:  # the later entries of the four other edges at the flip's vertices
-                for i in range(2, 6):
-                    g = local[i]
-                    e = _entry(edges, min(g, he_twin[g]))
-                    at = n_moved  # where e goes in order (not at all if it is there)
-                    while at > first_moved and moved[at - 1] > e:
-                        at -= 1
-                    if e > k and (at == first_moved or moved[at - 1] != e):
-                        for m in range(n_moved, at, -1):
-                            moved[m] = moved[m - 1]
-                        moved[at] = e
-                        n_moved += 1
+            _forget_eligibility(he_next, he_twin, cell_he, cells, eligible)
+            if with_decisions:  # a constant: the cold start's sweep compiles none of this
+                if precomputed:
+                    extra = _forget_decisions(he_next, he_prev, he_twin, cell_he, cells, local,
+                                              k, edges, decisions, short, edge_len, threshold)
+                    if extra == -2 or (extra >= 0 and pending >= 0 and pending != extra):
+                        listed = False  # more to visit besides short: every later entry
+                    elif extra >= 0:
+                        pending = extra
             log_edge[n_logged] = h
             log_cells[n_logged, 0] = c1
             log_cells[n_logged, 1] = c2
@@ -1030,8 +1048,12 @@ def _t1_sweep_kernel(any_shape: bool):
 
 
 #: The T1 sweep of every rule and shape tensor.
-t1_sweep = _t1_sweep_kernel(True)
+t1_sweep = _t1_sweep_kernel(True, True)
 
-#: :data:`t1_sweep` for the edge shape tensor (ValueError for another): the sweep of the
-#: one-thread time step's default kernels.
-t1_sweep_in_place = _t1_sweep_kernel(False)
+#: :data:`t1_sweep` for the edge shape tensor (ValueError for another) and without
+#: decisions: the sweep of the one-thread time step's default kernel.
+t1_sweep_in_place = _t1_sweep_kernel(False, False)
+
+#: :data:`t1_sweep_in_place` with decisions: the sweep of
+#: :func:`~vertexflow._kernels.integrate.advance_vectorized`.
+t1_sweep_decided = _t1_sweep_kernel(False, True)
