@@ -171,7 +171,7 @@ SWEEP_TISSUES = {"voronoi": (lambda: vf.voronoi(150, seed=6), 0.15),
                  "scrambled": (lambda: ref.scrambled(vf.voronoi(600, seed=6)), 0.3)}
 
 
-@pytest.mark.parametrize("sweep", ["t1_sweep", "t1_sweep_decided", "t1_sweep_in_place"])
+@pytest.mark.parametrize("sweep", ["t1_sweep", "t1_sweep_in_place"])
 @pytest.mark.parametrize("mesh", SWEEP_TISSUES)
 @pytest.mark.parametrize("rule", ["lengthening", "energy"])
 def test_a_sweep_with_trials_decided_beforehand_makes_the_same_flips(rule, mesh, sweep):

@@ -29,8 +29,8 @@ from . import kernel
 
 from .forces import distribute_forces, model_cell_coefficients
 from .geometry import edge_geometry_kernel, geometry_kernel
-from .t1 import (require_listed_edges, t1_sweep, t1_sweep_decided, t1_sweep_in_place,
-                 trial_decisions, trials_in_place)
+from .t1 import (require_listed_edges, t1_sweep, t1_sweep_in_place, trial_decisions,
+                 trials_in_place)
 
 
 #: Status codes returned by :func:`advance`.
@@ -44,8 +44,9 @@ def _advance_kernel(vectorized_trials: bool, any_shape: bool):
     in a vectorized loop (:func:`~vertexflow._kernels.t1.trial_decisions`): the same flips
     bit for bit.  Without ``any_shape`` the kernel serves the edge shape tensor only (its
     geometry is :data:`~vertexflow._kernels.geometry.edge_geometry_kernel`, its sweep
-    :data:`~vertexflow._kernels.t1.t1_sweep_in_place`, or with ``vectorized_trials``
-    :data:`~vertexflow._kernels.t1.t1_sweep_decided`) and raises ValueError for another.
+    :data:`~vertexflow._kernels.t1.t1_sweep_in_place`, or with ``vectorized_trials``,
+    which uses decisions, :data:`~vertexflow._kernels.t1.t1_sweep`) and raises ValueError
+    for another.
     Both flags are constants of the compiled kernel, so that :func:`advance`, the kernel
     of a default run, compiles neither the vectorized loop (seconds, see
     :mod:`vertexflow.dynamics.background`) nor the trial flips and inertia tensors (about
@@ -114,7 +115,7 @@ def _advance_kernel(vectorized_trials: bool, any_shape: bool):
                                                    decisions, short)
                 # (the closure holds no kernel: numba keys its cache on a pickle of the
                 # closure, which would differ from run to run)
-                if any_shape:
+                if any_shape or vectorized_trials:  # constants: the sweep that uses decisions
                     n_logged, bad = t1_sweep(positions, he_src, he_tgt, he_cell, he_next,
                                              he_prev, he_twin, cell_he, edges, eligible, box,
                                              t1_rule, t1_threshold, t1_new_length, params,
@@ -122,16 +123,6 @@ def _advance_kernel(vectorized_trials: bool, any_shape: bool):
                                              perimeter, q_edge, q_active, log_edge, log_cells,
                                              log_xy, log_step, n_logged, first_step + k,
                                              decisions, short[:n_listed])
-                elif vectorized_trials:  # a constant: the sweep that uses the decisions
-                    n_logged, bad = t1_sweep_decided(positions, he_src, he_tgt, he_cell,
-                                                     he_next, he_prev, he_twin, cell_he, edges,
-                                                     eligible, box, t1_rule, t1_threshold,
-                                                     t1_new_length, params, shape_code,
-                                                     edge_vec, edge_len, edge_inv, area,
-                                                     perimeter, q_edge, q_active, log_edge,
-                                                     log_cells, log_xy, log_step, n_logged,
-                                                     first_step + k, decisions,
-                                                     short[:n_listed])
                 else:  # the cold start's sweep, which compiles no code for decisions
                     n_logged, bad = t1_sweep_in_place(positions, he_src, he_tgt, he_cell,
                                                       he_next, he_prev, he_twin, cell_he, edges,

@@ -851,7 +851,10 @@ def _t1_sweep_kernel(any_shape: bool, with_decisions: bool):
     ``with_decisions`` the kernel ignores ``decisions`` and ``short`` and decides every
     trial itself (the same flips), and compiles none of the code that keeps decisions
     valid across flips (:func:`_forget_decisions`): the sweep of the cold start's time
-    step, which has none.  Both flags are constants of the compiled kernel."""
+    step, which has none.  Both flags are constants of the compiled kernel; the kernels
+    that decide trials beforehand take :data:`t1_sweep`, whose compilation (of some
+    seconds, inertia tensors included) they share, on another thread or at the first
+    threaded step."""
 
     @kernel
     def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
@@ -1053,7 +1056,3 @@ t1_sweep = _t1_sweep_kernel(True, True)
 #: :data:`t1_sweep` for the edge shape tensor (ValueError for another) and without
 #: decisions: the sweep of the one-thread time step's default kernel.
 t1_sweep_in_place = _t1_sweep_kernel(False, False)
-
-#: :data:`t1_sweep_in_place` with decisions: the sweep of
-#: :func:`~vertexflow._kernels.integrate.advance_vectorized`.
-t1_sweep_decided = _t1_sweep_kernel(False, True)
