@@ -297,13 +297,16 @@ def _forget_decisions(he_next, he_prev, he_twin, cell_he, cells, local, k, edges
     stale, and return the entry the sweep must visit besides (-1 for none, -2 for more
     than one).
 
-    * The decision of every edge with an end at a vertex of the four cells is marked
-      ``UNDECIDED``.  A trial reads the edge's four cells C1..C4 (the two beside it and one
-      more at each end, since both ends of an eligible edge are three-fold), its own
-      vector and those of the edges at its ends; an edge whose four cells include one of
-      the flip's has an end at a vertex of that cell, and so does every edge whose vector
-      or links the flip changed (the five at its two vertices) or whose eligibility it may
-      change (an edge of the four cells, :func:`_forget_eligibility`).
+    * The decision of every short edge with an end at a vertex of the four cells is
+      marked ``UNDECIDED``.  A trial reads the edge's four cells C1..C4 (the two beside it
+      and one more at each end, since both ends of an eligible edge are three-fold), its
+      own vector and those of the edges at its ends; an edge whose four cells include one
+      of the flip's has an end at a vertex of that cell, and so does every edge whose
+      vector or links the flip changed (the five at its two vertices) or whose eligibility
+      it may change (an edge of the four cells, :func:`_forget_eligibility`).  The sweep
+      tests an edge's length before it uses its decision, so the decision of an edge that
+      is not short now is never used (a fifth of the edges are short in the rhombile
+      regime: so many fewer binary searches).
     * The flip lengthens or shortens only the four other edges at its two vertices
       (``local[2:6]``).  One that is now shorter than ``threshold``, comes after ``k``
       and is not in ``short`` (ascending entries) is the entry returned.  (In default
@@ -317,11 +320,12 @@ def _forget_decisions(he_next, he_prev, he_twin, cell_he, cells, local, k, edges
         h0 = cell_he[cells[c]]
         g = h0
         while True:
-            s = g  # every edge leaving the source of g
+            s = g  # every short edge leaving the source of g
             while True:
-                e = _entry(edges, min(s, he_twin[s]))
-                if e >= 0:
-                    decisions[e] = UNDECIDED
+                if edge_len[s] < threshold:
+                    e = _entry(edges, min(s, he_twin[s]))
+                    if e >= 0:
+                        decisions[e] = UNDECIDED
                 s = he_twin[he_prev[s]]
                 if s == g:
                     break
