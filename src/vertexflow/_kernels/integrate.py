@@ -105,7 +105,7 @@ def _advance_kernel(vectorized_trials: bool, any_shape: bool):
             if bad >= 0:
                 return k, BAD_CELL, bad, n_logged
             if n_short > 0:
-                n_listed = 0  # the short entries the sweep visits until its first flip
+                n_listed = 0  # short entries the sweep visits (without decisions: every entry)
                 if vectorized_trials:  # a constant: advance compiles no trial loop
                     if decided:
                         n_listed = trial_decisions(he_cell, he_next, he_prev, he_twin, edges,

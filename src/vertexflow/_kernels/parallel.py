@@ -280,7 +280,7 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
             return k, BAD_CELL, bad, n_logged
         if n_short > 0:
             n_before = n_logged
-            n_listed = 0  # the short entries the sweep visits until its first flip
+            n_listed = 0  # short entries the sweep visits (without decisions: every entry)
             if trials:  # else no decisions: the sweep tests every short edge itself
                 n_listed = trial_decisions_parallel(he_cell, he_next, he_prev, he_twin, edges,
                                                     eligible, t1_rule, t1_threshold,
