@@ -9,7 +9,9 @@ made of.  This script extracts the other revision's package from git as a second
 the same warmed-up tissues, chunk for chunk in alternation (each going first in every
 other round), keeping the best chunk of each.  Both copies follow the same trajectory (a
 kernel change that keeps the bits keeps them equal), so every pair of chunks times the
-same work.  Each side's tissue is in its own version's memory order where a run would
+same work, and the script also prints the median over rounds of the two chunks' ratio
+(``paired``): the best chunk of each is the one with the least work (at 10^5 cells, the
+fewest flips), which understates a change whose gain comes with the flips.  Each side's tissue is in its own version's memory order where a run would
 renumber it (``RENUMBER_MIN_CELLS``).  Timing this checkout against itself gives the
 noise floor: +-1.4 % at N = 1000 on the development machine, +-4 % at 10^5 (0.977-1.039;
 with the same side first in every round, 1.039 twice in a row).
@@ -128,17 +130,19 @@ def main() -> None:
                 except Exception as error:  # noqa: BLE001 - a kernel of other arguments
                     raise SystemExit(f"{args.revision}'s step kernel does not take this "
                                      f"version's arguments: {error}") from None
-                best = [np.inf, np.inf]
+                times = np.empty((args.rounds, 2))
                 for r in range(args.rounds):  # each goes first in every other round
                     for k in ((0, 1), (1, 0))[r % 2]:
                         start = time.perf_counter()
                         (ours, theirs)[k]()
-                        best[k] = min(best[k], time.perf_counter() - start)
+                        times[r, k] = time.perf_counter() - start
+                best = times.min(axis=0)
+                paired = np.median(times[:, 0] / times[:, 1])
                 same = np.array_equal(*(t.positions[np.lexsort(t.positions.T)]
                                         for t in (mine, their)))  # in either vertex order
                 print(f"N = {n:>6}, beta = {beta:.2f}: {best[0] / steps * 1e6:9.1f} against "
                       f"{best[1] / steps * 1e6:9.1f} us a step, ratio {best[0] / best[1]:.3f}"
-                      f" (same positions: {same})", flush=True)
+                      f", paired {paired:.3f} (same positions: {same})", flush=True)
 
 
 if __name__ == "__main__":
