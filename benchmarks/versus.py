@@ -11,8 +11,9 @@ other round), keeping the best chunk of each.  Both copies follow the same traje
 kernel change that keeps the bits keeps them equal), so every pair of chunks times the
 same work, and the script also prints the median over rounds of the two chunks' ratio
 (``paired``): the best chunk of each is the one with the least work (at 10^5 cells, the
-fewest flips), which understates a change whose gain comes with the flips.  Each side's tissue is in its own version's memory order where a run would
-renumber it (``RENUMBER_MIN_CELLS``).  Timing this checkout against itself gives the
+fewest flips), which understates a change whose gain comes with the flips.  Each side's
+tissue is in its own version's memory order where a run would renumber it
+(``RENUMBER_MIN_CELLS``).  Timing this checkout against itself gives the
 noise floor: +-1.4 % at N = 1000 on the development machine, +-4 % at 10^5 (0.977-1.039;
 with the same side first in every round, 1.039 twice in a row).
 

@@ -846,19 +846,19 @@ def trial_decisions(he_cell, he_next, he_prev, he_twin, edges, eligible, rule, t
     return n
 
 
-def _t1_sweep_kernel(any_shape: bool, with_decisions: bool):
-    """The kernel :data:`t1_sweep`; without ``any_shape`` one that serves the edge shape
-    tensor only: it decides every trial in place (:func:`trials_in_place`) and so
-    compiles neither the code that makes, measures and undoes a trial flip (the
-    lengthening and energy rules with an inertia tensor) nor the inertia tensors, about
-    1.4 s less of every cold start, whose default run uses the edge tensor.  Without
-    ``with_decisions`` the kernel ignores ``decisions`` and ``short`` and decides every
-    trial itself (the same flips), and compiles none of the code that keeps decisions
-    valid across flips (:func:`_forget_decisions`): the sweep of the cold start's time
-    step, which has none.  Both flags are constants of the compiled kernel; the kernels
-    that decide trials beforehand take :data:`t1_sweep`, whose compilation (of some
-    seconds, inertia tensors included) they share, on another thread or at the first
-    threaded step."""
+def _t1_sweep_kernel(general: bool):
+    """The kernel :data:`t1_sweep`, or without ``general`` :data:`t1_sweep_in_place`, the
+    sweep of the cold start's time step, which compiles only what that step needs: it
+    serves the edge shape tensor only, so it decides every trial in place
+    (:func:`trials_in_place`) and compiles neither the code that makes, measures and
+    undoes a trial flip (the lengthening and energy rules with an inertia tensor) nor the
+    inertia tensors (about 1.4 s of every cold start, whose default run uses the edge
+    tensor); and it ignores ``decisions`` and ``short`` (that step has none) and decides
+    every trial itself, the same flips, compiling none of the code that keeps decisions
+    valid across flips (:func:`_forget_decisions`).  ``general`` is a constant of the
+    compiled kernel; the kernels that decide trials beforehand take :data:`t1_sweep`,
+    whose compilation (of some seconds, inertia tensors included) they share, on another
+    thread or at the first threaded step."""
 
     @kernel
     def t1_sweep(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
@@ -890,23 +890,23 @@ def _t1_sweep_kernel(any_shape: bool, with_decisions: bool):
         than the sweep's one-by-one trials; the threaded time step of large tissues does so
         before every sweep).
         Every flip made marks ``UNDECIDED`` the decisions it may have made stale, those of
-        the edges with an end at a vertex of its four cells (:func:`_forget_decisions`), so a
-        decision left is the one the sweep would compute: every input of the trial (the five
-        edge vectors at h, the four cells, the links of h) is as it was decided on, and the
-        sweep makes the same flips bit for bit with or without decisions.  With decisions
-        the sweep visits only the entries of ``short`` (int64: the entries of ``edges``
-        whose edge was short when they were decided, in increasing order,
-        :func:`trial_decisions`) and passes over those decided not to flip at once, also
-        after a flip; besides, it visits an edge a flip has made short that ``short`` does
-        not hold (:func:`_forget_decisions`), and if there are two such at once, every later
-        entry.  So ``edges`` must
-        be ascending, each edge as its half-edge ``h < twin[h]`` (as ``Tissue.edges``; the
-        sweep finds entries by a binary search), and ``short`` must list every entry whose
-        edge is shorter than ``threshold``.  The serial sweep of a large tissue with a few
+        the short edges with an end at a vertex of its four cells (:func:`_forget_decisions`;
+        the decision of a long edge is never used), so a decision left is the one the sweep
+        would compute: every input of the trial (the five edge vectors at h, the four cells,
+        the links of h) is as it was decided on, and the sweep makes the same flips bit for
+        bit with or without decisions.  With decisions the sweep visits only the entries of
+        ``short`` (int64: the entries of ``edges`` whose edge was short when they were
+        decided, in increasing order, :func:`trial_decisions`) and passes over those decided
+        not to flip at once, also after a flip; besides, it visits an edge a flip has made
+        short that ``short`` does not hold (:func:`_forget_decisions`), and if there are two
+        such at once, every later entry.  So ``edges`` must be ascending, each edge as its
+        half-edge ``h < twin[h]`` (as ``Tissue.edges``; the sweep finds entries by a binary
+        search), and ``short`` must list every entry whose edge is shorter than
+        ``threshold``.  The serial sweep of a large tissue with a few
         flips is then a pass over its short edges (it was a pass over all edges after the
         first flip: 3.5 ms of a 10^5-cell step when the flip came first).
         """
-        if not any_shape:  # a constant
+        if not general:  # a constant
             if shape_code != 0:
                 raise ValueError("t1_sweep_in_place serves the edge shape tensor only; use "
                                  "t1_sweep")
@@ -918,7 +918,7 @@ def _t1_sweep_kernel(any_shape: bool, with_decisions: bool):
         capacity = log_edge.shape[0]
         local = np.empty(N_LOCAL, dtype=np.int64)
         cells = np.empty(4, dtype=np.int64)
-        if any_shape:  # what a trial flip overwrites, to undo it (_save, _restore)
+        if general:  # what a trial flip overwrites, to undo it (_save, _restore)
             saved_he = np.empty((N_LOCAL, 5), dtype=np.int64)
             saved_cell = np.empty(4, dtype=np.int64)
             saved_pos = np.empty((2, 2))
@@ -928,7 +928,7 @@ def _t1_sweep_kernel(any_shape: bool, with_decisions: bool):
         inv_length = 1.0 / new_length
         bad = -1
         precomputed = decisions.shape[0] > 0
-        if not with_decisions:  # a constant
+        if not general:  # a constant
             precomputed = False  # the sweep decides every trial itself: the same flips
         in_place = trials_in_place(rule, shape_code)
         # with decisions, visit the entries of short and the one a flip made short
@@ -992,7 +992,7 @@ def _t1_sweep_kernel(any_shape: bool, with_decisions: bool):
                 tested = False  # decided: make the flip
             _local_half_edges(he_next, he_prev, he_twin, h, local)
             e_before = 0.0
-            if any_shape:  # a constant: t1_sweep_in_place compiles none of this
+            if general:  # a constant: t1_sweep_in_place compiles none of this
                 if tested:
                     _save(positions, he_src, he_tgt, he_cell, he_next, he_prev, cell_he, local,
                           cells, edge_vec, edge_len, edge_inv, area, perimeter, q_edge,
@@ -1003,7 +1003,7 @@ def _t1_sweep_kernel(any_shape: bool, with_decisions: bool):
             flip_bad = _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box,
                                      local, cells, edge_vec, edge_len, edge_inv, area, perimeter,
                                      q_edge)
-            if any_shape:  # a constant: t1_sweep_in_place compiles no inertia tensor
+            if general:  # a constant: t1_sweep_in_place compiles no inertia tensor
                 _active_tensors(he_next, cell_he, shape_code, edge_vec, area, q_edge, q_active,
                                 cells)
             else:  # the edge tensor: the first branch of _active_tensors, without a call
@@ -1011,7 +1011,7 @@ def _t1_sweep_kernel(any_shape: bool, with_decisions: bool):
                     q_active[cells[i], 0] = q_edge[cells[i], 0]
                     q_active[cells[i], 1] = q_edge[cells[i], 1]
             undone = False
-            if any_shape:
+            if general:
                 if tested:
                     keep = flip_bad < 0
                     if keep and rule == LENGTHENING:
@@ -1032,7 +1032,7 @@ def _t1_sweep_kernel(any_shape: bool, with_decisions: bool):
             if not tested and flip_bad >= 0 and bad < 0:
                 bad = flip_bad
             _forget_eligibility(he_next, he_twin, cell_he, cells, eligible)
-            if with_decisions:  # a constant: the cold start's sweep compiles none of this
+            if general:  # a constant: t1_sweep_in_place compiles none of this
                 if precomputed:
                     extra = _forget_decisions(he_next, he_prev, he_twin, cell_he, cells, local,
                                               k, edges, decisions, short, edge_len, threshold)
@@ -1055,8 +1055,8 @@ def _t1_sweep_kernel(any_shape: bool, with_decisions: bool):
 
 
 #: The T1 sweep of every rule and shape tensor.
-t1_sweep = _t1_sweep_kernel(True, True)
+t1_sweep = _t1_sweep_kernel(True)
 
 #: :data:`t1_sweep` for the edge shape tensor (ValueError for another) and without
 #: decisions: the sweep of the one-thread time step's default kernel.
-t1_sweep_in_place = _t1_sweep_kernel(False, False)
+t1_sweep_in_place = _t1_sweep_kernel(False)
