@@ -22,8 +22,10 @@ prints, in one run:
 * ``2 thr``: the speed-up of the step on two threads over one (N >= 10^4).
 
 Then the start-up: ``import vertexflow``, a cold start (empty numba cache: import, a
-100-cell tissue prepared stress-free and 100 steps) and the same warm, each in a fresh
-interpreter; and the peak memory per cell of a 10^5-cell run above the interpreter with
+100-cell tissue prepared stress-free and 100 steps; the process that compiles the kernels
+of the records beside it, ``vertexflow.dynamics.background.start_precompiling``, runs on
+the other core, and its CPU time is not in the CPU column) and the same warm, each in a
+fresh interpreter; and the peak memory per cell of a 10^5-cell run above the interpreter with
 vertexflow loaded.
 
 Steady state.  At beta = 0.3 the honeycomb (seed 1, noise 0.01) takes about 6 * 10^4
@@ -264,6 +266,8 @@ model = vf.VertexModel(beta=0.3)
 vf.prepare_stress_free(tissue, model)
 vf.Simulation(tissue, model).run(100)
 print(time.perf_counter() - t, time.process_time() - c)
+from vertexflow.dynamics import background
+background.wait()  # a cold start's precompiling process, untimed: it must not load the next
 """
 
 IMPORT = """

@@ -38,6 +38,11 @@ from .mesh import (SHAPE_TENSORS, Box, Tissue, cell_areas, cell_centres, cell_pe
 from .physics import VertexModel, cell_stress, forces_from_cell_stress, t1_flip, tissue_stress
 from .tissues import (four_cell_cluster, four_cell_periodic, from_arrays, hexagonal, perturb,
                       rhombile, single_cell, voronoi)
+from .dynamics import background as _background
+
+# the first import after an installation or an edit of the kernels: compile the kernels of
+# the forces and the records in another process while this one compiles the time step
+_background.start_precompiling()
 
 #: Names imported on first use: name -> module (heavy optional parts).
 _LAZY = {

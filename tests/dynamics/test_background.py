@@ -2,6 +2,10 @@
 .advance_vectorized), compiled on another core while a run steps and taken at a record:
 the same flips and positions bit for bit as the kernel that tries flips one by one."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -56,3 +60,45 @@ def test_runs_the_vectorized_trials_do_not_help_keep_their_kernel(monkeypatch, c
     background.wait(timeout=120)
     sim.run(300)
     assert sim._one_thread is integrate.advance
+
+
+def _python(code: str, cache, **env) -> str:
+    """The output of ``code`` in a fresh interpreter whose numba cache is ``cache``."""
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                          timeout=600, env={**os.environ, "NUMBA_CACHE_DIR": str(cache),
+                                            background.PRECOMPILE_VARIABLE: "1", **env}).stdout
+
+
+_STARTED = ("import vertexflow\n"
+            "from vertexflow.dynamics import background as b\n"
+            "p = b._PRECOMPILER\n"
+            "b.wait()\n"
+            "print(p is not None, p.returncode if p else None)")
+
+#: The kernels the forces and a record call that numba compiled rather than loaded.
+_COMPILED = ("import gc\n"
+             "from numba.core.registry import CPUDispatcher\n"
+             "import vertexflow as vf\n"
+             "tissue = vf.hexagonal(30, seed=2)\n"
+             "model = vf.VertexModel(beta=0.2)\n"
+             "model.forces(tissue)\n"
+             "vf.Simulation(tissue, model).measure()\n"
+             "ds = [d for d in gc.get_objects() if isinstance(d, CPUDispatcher)]\n"
+             "print(sorted(d.__name__ for d in ds if d.stats.cache_misses))\n"
+             "print(sorted(d.__name__ for d in ds if d.stats.cache_hits))")
+
+
+@pytest.mark.skipif(background._usable_cores() < 2, reason="the process starts on 2 cores or more")
+def test_a_reset_cache_has_the_record_kernels_compiled_in_another_process(tmp_path):
+    assert _python(_STARTED, tmp_path).split() == ["True", "0"]  # the first import starts it
+    # ... and it compiled everything the forces and a record need, with the types they get
+    compiled, loaded = _python(_COMPILED, tmp_path).splitlines()
+    assert compiled == "[]"
+    for name in ("geometry_kernel", "distribute_forces", "hexatic_kernel", "vertex_cluster_kernel"):
+        assert name in loaded
+    assert _python(_STARTED, tmp_path).split() == ["False", "None"]  # a kept cache: none
+
+
+def test_the_precompiling_process_can_be_turned_off(tmp_path):
+    out = _python(_STARTED, tmp_path, **{background.PRECOMPILE_VARIABLE: "0"})
+    assert out.split() == ["False", "None"]

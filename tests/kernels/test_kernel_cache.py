@@ -5,6 +5,8 @@ from vertexflow import _kernels
 
 def test_stale_cache_files_are_deleted_when_the_kernel_sources_change(tmp_path, monkeypatch):
     monkeypatch.setattr(_kernels, "_cache_dirs", lambda: [tmp_path])
+    assert _kernels.invalidate_stale_cache() is True  # a new folder: reset (it has no stamp)
+    assert _kernels.invalidate_stale_cache() is False
     (tmp_path / "geometry.geometry_kernel-1.py311.nbi").write_bytes(b"index")
     (tmp_path / "geometry.geometry_kernel-1.py311.1.nbc").write_bytes(b"code")
     (tmp_path / "unrelated.txt").write_text("kept")

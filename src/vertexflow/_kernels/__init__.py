@@ -60,10 +60,12 @@ def source_hash() -> str:
 
 def invalidate_stale_cache() -> bool:
     """Delete the cached kernels if the kernel sources changed since they were compiled;
-    return whether anything was deleted.  A cache folder that cannot be written (a
-    read-only installation) is left as it is: numba then keeps its cache elsewhere."""
+    return whether a cache folder was reset: it had no stamp (a new installation or cache
+    folder) or a stale one, so that numba compiles every kernel anew.  A cache folder that
+    cannot be written (a read-only installation) is left as it is: numba then keeps its
+    cache elsewhere."""
     current = source_hash()
-    removed = False
+    reset = False
     for folder in _cache_dirs():
         stamp = folder / _STAMP
         try:
@@ -71,14 +73,14 @@ def invalidate_stale_cache() -> bool:
                 continue
             for cached in list(folder.glob("*.nbi")) + list(folder.glob("*.nbc")):
                 cached.unlink(missing_ok=True)
-                removed = True
+            reset = True
             folder.mkdir(parents=True, exist_ok=True)
             tmp = folder / f"{_STAMP}.{os.getpid()}"
             tmp.write_text(current)
             os.replace(tmp, stamp)  # atomic: parallel workers never see half a stamp
         except OSError:
             continue
-    return removed
+    return reset
 
 
 #: The decorator of every kernel with a Python entry point: cached, numpy's error model
@@ -119,4 +121,7 @@ def inline_twins(functions: dict) -> dict:
     return twins
 
 
-invalidate_stale_cache()
+#: Whether this process found the kernel cache reset (:func:`invalidate_stale_cache`): the
+#: first import after an installation or an edit of the kernels, whose first run compiles
+#: every kernel it calls (:func:`vertexflow.dynamics.background.start_precompiling`).
+CACHE_RESET = invalidate_stale_cache()

@@ -11,10 +11,23 @@ the compilation on a daemon thread, and once it is done the run switches kernels
 next record.  The kernels release the GIL (``nogil``), so the compilation runs on another
 core while the run steps; numba caches the result, so later runs switch at their first
 record.  Nothing in the results depends on when the switch happens.
+
+The first import after an installation, or after an edit of the kernels, finds numba's
+cache reset (:data:`vertexflow._kernels.CACHE_RESET`), and its first run compiles every
+kernel it calls, one after the other: numba compiles under one lock per process.
+:func:`start_precompiling` therefore starts, on a machine of two cores or more, a second
+Python process that compiles the kernels of the forces and of a record
+(:func:`compile_record_kernels`) into the shared cache while this one compiles the time
+step, which it needs first; by the run's first record they are there to load.  About 2 s
+less of a cold start (docs/speed.md, "Start-up").  ``VERTEXFLOW_PRECOMPILE=0`` in the
+environment turns that process off.
 """
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import threading
 
 import numba
@@ -48,9 +61,62 @@ def ready(kernel, args) -> bool:
     return not job.is_alive() and signature in kernel.overloads
 
 
+#: The environment variable that turns the precompiling process off (``0``); that process
+#: itself runs with it set to ``0``, so that its own import starts none.
+PRECOMPILE_VARIABLE = "VERTEXFLOW_PRECOMPILE"
+
+#: The precompiling process this one started (:func:`start_precompiling`), or None.
+_PRECOMPILER: subprocess.Popen | None = None
+
+
+def compile_record_kernels() -> None:
+    """Compile (or load from numba's cache) the kernels of the geometry, the forces and
+    every recorded observable, by computing them on a small tissue with the default model
+    as a run does: so they have exactly the types a run's calls give them.  The forces
+    come first, since the time step of the other process calls them too."""
+    import vertexflow as vf
+
+    tissue = vf.hexagonal(16, seed=1)
+    model = vf.VertexModel()
+    model.forces(tissue)
+    vf.Simulation(tissue, model).measure()
+
+
+def start_precompiling() -> subprocess.Popen | None:
+    """Start a process that runs :func:`compile_record_kernels`, if this process found the
+    kernel cache reset, numba compiles (no ``NUMBA_DISABLE_JIT``), at least two cores are
+    there to use and ``VERTEXFLOW_PRECOMPILE`` is not ``0``; return it (None if not
+    started).  Once per process; silent (its output goes nowhere): if it fails, the run
+    compiles those kernels itself, as it would without it."""
+    global _PRECOMPILER
+    from .. import _kernels
+
+    if (_PRECOMPILER is not None or not _kernels.CACHE_RESET or numba.config.DISABLE_JIT
+            or os.environ.get(PRECOMPILE_VARIABLE) == "0" or _usable_cores() < 2):
+        return None
+    _PRECOMPILER = subprocess.Popen(
+        [sys.executable, "-c", f"import {__name__} as b; b.compile_record_kernels()"],
+        env={**os.environ, PRECOMPILE_VARIABLE: "0"}, stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return _PRECOMPILER
+
+
+def _usable_cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
 def wait(timeout: float | None = None) -> None:
-    """Wait for every compilation started here (at most ``timeout`` seconds each)."""
+    """Wait for every compilation started here (at most ``timeout`` seconds each), the
+    precompiling process included."""
     with _LOCK:
         jobs = list(_JOBS.values())
     for job in jobs:
         job.join(timeout)
+    if _PRECOMPILER is not None:
+        try:
+            _PRECOMPILER.wait(timeout)
+        except subprocess.TimeoutExpired:
+            pass
