@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import os
 import re
 import subprocess
 import sys
@@ -39,8 +40,12 @@ import tempfile
 import time
 from pathlib import Path
 
-import numba
-import numpy as np
+# no process that compiles the kernels of the records beside the timed ones, as the first
+# import of a version with a reset kernel cache would start
+os.environ["VERTEXFLOW_PRECOMPILE"] = "0"
+
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
 
 from step_speed import warmed  # noqa: E402 - the benchmarks folder is the script's own
 

@@ -29,6 +29,7 @@ import os
 import subprocess
 import sys
 import threading
+from pathlib import Path
 
 import numba
 
@@ -74,12 +75,14 @@ def compile_record_kernels() -> None:
     every recorded observable, by computing them on a small tissue with the default model
     as a run does: so they have exactly the types a run's calls give them.  The forces
     come first, since the time step of the other process calls them too."""
-    import vertexflow as vf
+    from ..physics import VertexModel
+    from ..tissues import hexagonal
+    from .simulation import Simulation
 
-    tissue = vf.hexagonal(16, seed=1)
-    model = vf.VertexModel()
+    tissue = hexagonal(16, seed=1)
+    model = VertexModel()
     model.forces(tissue)
-    vf.Simulation(tissue, model).measure()
+    Simulation(tissue, model).measure()
 
 
 def start_precompiling() -> subprocess.Popen | None:
@@ -92,12 +95,17 @@ def start_precompiling() -> subprocess.Popen | None:
     from .. import _kernels
 
     if (_PRECOMPILER is not None or not _kernels.CACHE_RESET or numba.config.DISABLE_JIT
-            or os.environ.get(PRECOMPILE_VARIABLE) == "0" or _usable_cores() < 2):
+            or os.environ.get(PRECOMPILE_VARIABLE) == "0" or _usable_cores() < 2
+            or not sys.executable):
         return None
+    # the folder this package was imported from first on the path: the same package,
+    # wherever it lies (an installation, a source tree, a copy under another name)
+    here = str(Path(__file__).resolve().parents[2])
+    path = os.pathsep.join(p for p in (here, os.environ.get("PYTHONPATH")) if p)
     _PRECOMPILER = subprocess.Popen(
         [sys.executable, "-c", f"import {__name__} as b; b.compile_record_kernels()"],
-        env={**os.environ, PRECOMPILE_VARIABLE: "0"}, stdin=subprocess.DEVNULL,
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        env={**os.environ, PRECOMPILE_VARIABLE: "0", "PYTHONPATH": path},
+        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     return _PRECOMPILER
 
 
