@@ -62,6 +62,31 @@ def test_runs_the_vectorized_trials_do_not_help_keep_their_kernel(monkeypatch, c
     assert sim._one_thread is integrate.advance
 
 
+class _Unbuildable:
+    """A kernel whose compilation fails."""
+
+    __name__ = "unbuildable"
+    overloads: dict = {}
+
+    def compile(self, signature):
+        raise RuntimeError("this kernel does not compile")
+
+
+def test_a_run_stops_asking_for_a_kernel_whose_compilation_failed(monkeypatch):
+    monkeypatch.setattr(defaults, "VECTORIZED_TRIALS_MIN_CELLS", 100)
+    monkeypatch.setattr(integrate, "advance_vectorized", _Unbuildable())
+    asked = []
+    ready = background.ready
+    monkeypatch.setattr(background, "ready", lambda *a: asked.append(1) or ready(*a))
+    sim = vf.Simulation(vf.voronoi(150, seed=4), vf.VertexModel(beta=0.45), record_every=50)
+    sim.run(100)
+    background.wait(timeout=60)
+    assert background.failed(integrate.advance_vectorized)
+    sim.run(500)  # one more question finds the compilation failed; then none
+    assert len(asked) == 2 and sim._one_thread is integrate.advance
+    assert sim.t1.n_total > 0
+
+
 def _python(code: str, cache, **env) -> str:
     """The output of ``code`` in a fresh interpreter whose numba cache is ``cache``."""
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,

@@ -62,6 +62,15 @@ def ready(kernel, args) -> bool:
     return not job.is_alive() and signature in kernel.overloads
 
 
+def failed(kernel) -> bool:
+    """Whether a compilation of ``kernel`` started by :func:`ready` has ended without
+    compiling it (an error, which the run survives by keeping its first kernel)."""
+    with _LOCK:
+        jobs = [(signature, job) for (k, signature), job in _JOBS.items() if k is kernel]
+    return any(not job.is_alive() and signature not in kernel.overloads
+               for signature, job in jobs)
+
+
 #: The environment variable that turns the precompiling process off (``0``); that process
 #: itself runs with it set to ``0``, so that its own import starts none.
 PRECOMPILE_VARIABLE = "VERTEXFLOW_PRECOMPILE"

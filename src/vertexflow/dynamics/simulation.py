@@ -267,6 +267,8 @@ class Simulation:
                     if background.ready(integrate.advance_vectorized, args):
                         advance = self._one_thread = integrate.advance_vectorized
                         vectorize = False  # switched: stop asking
+                    elif background.failed(integrate.advance_vectorized):
+                        vectorize = False  # keep the first kernel: stop asking
                 done, status, cell, n_logged = advance(*args)
                 failed_at = self.step + done
                 self.step += done
