@@ -63,7 +63,10 @@ def extract(revision: str, folder: Path) -> Path:
     archive = subprocess.run(["git", "-C", str(repo), "archive", revision, "src/vertexflow"],
                              check=True, capture_output=True).stdout
     with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
-        tar.extractall(folder, filter="data")
+        if hasattr(tarfile, "data_filter"):  # Python >= 3.11.4
+            tar.extractall(folder, filter="data")
+        else:  # an archive of this repository, made just now by git: nothing to filter
+            tar.extractall(folder)
     package = folder / OTHER
     (folder / "src" / "vertexflow").rename(package)
     for source in package.rglob("*.py"):
