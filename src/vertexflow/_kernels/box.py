@@ -15,13 +15,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import kernel
+from . import inner_kernel, kernel
 
 
 #: Displacements longer than this many box lengths are not between neighbours of a tissue
 #: kept in its box (the run loop wraps the positions between kernel calls): :func:`min_image`
 #: returns NaN for them, which stops a run as a blow-up (a cell with a NaN area).
 MAX_IMAGES = 4.0
+
+
+@inner_kernel
+def box_scalars(box):
+    """The box vector as a tuple of its six floats, which :func:`min_image` and :func:`wrap`
+    take as well.  In a loop that stores to float64 arrays LLVM reloads an array's entries
+    after every store (the store might alias them) but keeps a tuple's in registers: the
+    edge pass of 1000 cells took 10.1-10.5 µs with it, against 12.4-12.8 with the array."""
+    return box[0], box[1], box[2], box[3], box[4], box[5]
 
 
 @kernel

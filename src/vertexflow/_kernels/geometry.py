@@ -15,7 +15,7 @@ import numpy as np
 from numba import uint64
 
 from . import inner_kernel, kernel
-from .box import min_image, wrap
+from .box import box_scalars, min_image, wrap
 from .memory import EDGE_PREFETCH_DISTANCE, EDGE_PREFETCH_MIN_EDGES, prefetch, require_columns
 
 @inner_kernel
@@ -56,6 +56,7 @@ def edge_vectors_kernel(positions, he_src, he_tgt, he_twin, edges, box,
     n_short = 0
     last = edges.shape[0]
     prefetching = last >= EDGE_PREFETCH_MIN_EDGES
+    scalars = box_scalars(box)  # held in registers (box_scalars)
     for k in range(last):
         if prefetching and k + EDGE_PREFETCH_DISTANCE < last:
             g = edges[k + EDGE_PREFETCH_DISTANCE]
@@ -64,7 +65,7 @@ def edge_vectors_kernel(positions, he_src, he_tgt, he_twin, edges, box,
             prefetch(edge_len, t)
             prefetch(edge_inv, t)
             prefetch(positions, he_tgt[g])
-        if update_edge(positions, he_src, he_tgt, he_twin, uint64(edges[k]), box,
+        if update_edge(positions, he_src, he_tgt, he_twin, uint64(edges[k]), scalars,
                        edge_vec, edge_len, edge_inv) < short:
             n_short += 1
     return n_short

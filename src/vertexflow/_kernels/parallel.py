@@ -35,7 +35,7 @@ import numpy as np
 from numba import njit, prange, uint64
 
 from . import forces, geometry, inline_twins, kernel
-from .box import min_image
+from .box import box_scalars, min_image
 from .forces import edge_force
 from .geometry import _inertia_q
 from .integrate import BAD_CELL, LOG_FULL, OK
@@ -64,8 +64,9 @@ def geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edge
     cells (the T1 sweep's flips change those of their cells, which the time step then
     recomputes).  Returns ``(bad, n_short)``."""
     n_short = 0
+    scalars = box_scalars(box)  # held in registers (box_scalars)
     for k in prange(edges.shape[0]):
-        if _update_edge(positions, he_src, he_tgt, he_twin, uint64(edges[k]), box, edge_vec,
+        if _update_edge(positions, he_src, he_tgt, he_twin, uint64(edges[k]), scalars, edge_vec,
                        edge_len, edge_inv) < short:
             n_short += 1
     n_cells = cell_he.shape[0]

@@ -8,7 +8,7 @@ import numpy as np
 from numba import njit, uint64
 
 from . import inline_twins, inner_kernel, kernel
-from .box import wrap
+from .box import box_scalars, wrap
 from .forces import A0, BETA, K_A, K_P, P0
 from .geometry import _edge_shape, _inertia_q, update_edge
 from .memory import TRIAL_PREFETCH_DISTANCE, PREFETCH_MIN_EDGES, prefetch, require_columns
@@ -445,9 +445,10 @@ def _refresh_flip(positions, he_src, he_tgt, he_next, he_twin, cell_he, box, loc
     vertices (``local[0]`` and ``local[2:6]``, each with its twin) and the four cells
     (the active tensors apart: :func:`_active_tensors`).
     Returns the first of the four cells that is inverted or degenerate, or -1."""
+    scalars = box_scalars(box)  # update_edge's one box type
     for k in (0, 2, 3, 4, 5):
-        update_edge(positions, he_src, he_tgt, he_twin, uint64(local[k]), box, edge_vec, edge_len,
-                    edge_inv)
+        update_edge(positions, he_src, he_tgt, he_twin, uint64(local[k]), scalars, edge_vec,
+                    edge_len, edge_inv)
     bad = -1
     for k in range(4):
         if not _edge_shape(he_next, cell_he, edge_vec, edge_len, edge_inv, area, perimeter,
