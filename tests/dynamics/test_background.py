@@ -127,3 +127,17 @@ def test_a_reset_cache_has_the_record_kernels_compiled_in_another_process(tmp_pa
 def test_the_precompiling_process_can_be_turned_off(tmp_path):
     out = _python(_STARTED, tmp_path, **{background.PRECOMPILE_VARIABLE: "0"})
     assert out.split() == ["False", "None"]
+
+
+@pytest.mark.skipif(background._usable_cores() < 2, reason="the process starts on 2 cores or more")
+def test_without_a_process_to_be_had_the_import_goes_on(monkeypatch):
+    from vertexflow import _kernels
+
+    def no_process(*args, **kwargs):
+        raise OSError("Resource temporarily unavailable")
+
+    monkeypatch.setattr(_kernels, "CACHE_RESET", True)
+    monkeypatch.setattr(background, "_PRECOMPILER", None)
+    monkeypatch.setenv(background.PRECOMPILE_VARIABLE, "1")
+    monkeypatch.setattr(subprocess, "Popen", no_process)
+    assert background.start_precompiling() is None and background._PRECOMPILER is None

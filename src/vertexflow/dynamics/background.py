@@ -33,6 +33,8 @@ from pathlib import Path
 
 import numba
 
+from .. import _kernels
+
 #: One compilation per kernel and signature: (kernel, signature) -> its thread.
 _JOBS: dict = {}
 _LOCK = threading.Lock()
@@ -101,8 +103,6 @@ def start_precompiling() -> subprocess.Popen | None:
     started).  Once per process; silent (its output goes nowhere): if it fails, the run
     compiles those kernels itself, as it would without it."""
     global _PRECOMPILER
-    from .. import _kernels
-
     if (_PRECOMPILER is not None or not _kernels.CACHE_RESET or numba.config.DISABLE_JIT
             or os.environ.get(PRECOMPILE_VARIABLE) == "0" or _usable_cores() < 2
             or not sys.executable):
@@ -111,10 +111,13 @@ def start_precompiling() -> subprocess.Popen | None:
     # wherever it lies (an installation, a source tree, a copy under another name)
     here = str(Path(__file__).resolve().parents[2])
     path = os.pathsep.join(p for p in (here, os.environ.get("PYTHONPATH")) if p)
-    _PRECOMPILER = subprocess.Popen(
-        [sys.executable, "-c", f"import {__name__} as b; b.compile_record_kernels()"],
-        env={**os.environ, PRECOMPILE_VARIABLE: "0", "PYTHONPATH": path},
-        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        _PRECOMPILER = subprocess.Popen(
+            [sys.executable, "-c", f"import {__name__} as b; b.compile_record_kernels()"],
+            env={**os.environ, PRECOMPILE_VARIABLE: "0", "PYTHONPATH": path},
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    except OSError:  # no process to be had (limits of the system): compile here, as before
+        return None
     return _PRECOMPILER
 
 
