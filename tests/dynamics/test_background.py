@@ -6,6 +6,7 @@ import os
 import subprocess
 import sys
 
+import numba
 import numpy as np
 import pytest
 
@@ -113,7 +114,8 @@ _COMPILED = ("import gc\n"
              "print(sorted(d.__name__ for d in ds if d.stats.cache_hits))")
 
 
-@pytest.mark.skipif(background._usable_cores() < 2, reason="the process starts on 2 cores or more")
+@pytest.mark.skipif(numba.config.NUMBA_DEFAULT_NUM_THREADS < 2,
+                    reason="the process starts on 2 cores or more")
 def test_a_reset_cache_has_the_record_kernels_compiled_in_another_process(tmp_path):
     assert _python(_STARTED, tmp_path).split() == ["True", "0"]  # the first import starts it
     # ... and it compiled everything the forces and a record need, with the types they get
@@ -129,7 +131,8 @@ def test_the_precompiling_process_can_be_turned_off(tmp_path):
     assert out.split() == ["False", "None"]
 
 
-@pytest.mark.skipif(background._usable_cores() < 2, reason="the process starts on 2 cores or more")
+@pytest.mark.skipif(numba.config.NUMBA_DEFAULT_NUM_THREADS < 2,
+                    reason="the process starts on 2 cores or more")
 def test_without_a_process_to_be_had_the_import_goes_on(monkeypatch):
     from vertexflow import _kernels
 

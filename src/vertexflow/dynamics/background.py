@@ -104,7 +104,8 @@ def start_precompiling() -> subprocess.Popen | None:
     compiles those kernels itself, as it would without it."""
     global _PRECOMPILER
     if (_PRECOMPILER is not None or not _kernels.CACHE_RESET or numba.config.DISABLE_JIT
-            or os.environ.get(PRECOMPILE_VARIABLE) == "0" or _usable_cores() < 2
+            or os.environ.get(PRECOMPILE_VARIABLE) == "0"
+            or numba.config.NUMBA_DEFAULT_NUM_THREADS < 2  # the cores this process may use
             or not sys.executable):
         return None
     # the folder this package was imported from first on the path: the same package,
@@ -119,13 +120,6 @@ def start_precompiling() -> subprocess.Popen | None:
     except OSError:  # no process to be had (limits of the system): compile here, as before
         return None
     return _PRECOMPILER
-
-
-def _usable_cores() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
 
 
 def wait(timeout: float | None = None) -> None:
