@@ -33,6 +33,27 @@ def test_one_step_is_explicit_euler():
     np.testing.assert_allclose(moved, 0.01 / 2.0 * forces, rtol=1e-12, atol=1e-15)
 
 
+@pytest.mark.parametrize("shape", ["edge", "area_inertia"])
+@pytest.mark.parametrize("rule", ["fixed", "lengthening"])
+def test_a_step_with_flips_moves_by_the_forces_of_the_flipped_mesh(rule, shape):
+    """A step sweeps first, then moves every vertex by the forces of the mesh the sweep
+    left, bit for bit, the forces of the flipped cells included; every step sums its
+    forces from zero (the kernel zeroes them in its Euler loop, for the next step)."""
+    model = vf.VertexModel(beta=0.45, shape_tensor=shape)
+    threshold, dt = 0.15, 0.01
+    tissue = vf.voronoi(80, seed=6)
+    swept = tissue.copy()
+    n_flips = 0
+    for _ in range(2):  # two steps in one kernel call: its work arrays serve both
+        n_flips += len(vf.physics.apply_t1_rule(swept, model, rule, threshold=threshold))
+        swept.positions += dt * model.forces(swept)
+    assert n_flips > 2, "too few flips: the test checks little"
+    swept.box.wrap(swept.positions)  # as a run does at its end
+    Simulation(tissue, model, dt=dt, t1_rule=rule, t1_threshold=threshold).run(2)
+    np.testing.assert_array_equal(tissue.positions, swept.positions)
+    np.testing.assert_array_equal(tissue.he_next, swept.he_next)
+
+
 def test_records_at_multiples_of_record_every():
     class Collect(Writer):
         def __init__(self):

@@ -51,7 +51,23 @@ def edge_force(sxx, sxy, syy, tt, ex, ey, inv):
 @kernel
 def distribute_forces(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_inv,
                       area_stress, tension, forces):
-    """Overwrite ``forces`` (V, 2) with ``F_i = -sum_J [Sigma_J . dA_J/dr_i + T_J dP_J/dr_i]``.
+    """Overwrite ``forces`` (V, 2) with ``F_i = -sum_J [Sigma_J . dA_J/dr_i + T_J dP_J/dr_i]``
+    (zero, then :func:`add_edge_forces`)."""
+    require_columns(forces, 2)
+    for i in range(forces.shape[0]):
+        forces[i, 0] = 0.0
+        forces[i, 1] = 0.0
+    add_edge_forces(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_inv, area_stress,
+                    tension, forces)
+
+
+@inner_kernel
+def add_edge_forces(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_inv, area_stress,
+                    tension, forces):
+    """Add to ``forces`` (V, 2) the force of every edge on its two ends, edge by edge in the
+    order of ``edges``, so that on zeroed forces each vertex sums its terms from zero in
+    that order (the time step zeroes them in its Euler loop, which reads them anyway:
+    one pass less over them).
 
     Evaluated edge by edge: for the edge i -> j (vector e, unit vector t) with cell 1 on
     its left and cell 2 on its right (a missing cell counts as Sigma = 0, T = 0),
@@ -59,15 +75,13 @@ def distribute_forces(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_in
         F_i += -(Sigma_1 - Sigma_2) . perp(e)/2 + (T_1 + T_2) t,
         F_j += -(Sigma_1 - Sigma_2) . perp(e)/2 - (T_1 + T_2) t,
 
-    with perp(e) = (e_y, -e_x).  This is the per-vertex rule above regrouped: each edge
-    enters dA/dr of both its end vertices with perp(e)/2 and dP/dr with -+t.
+    with perp(e) = (e_y, -e_x).  This is the per-vertex rule of :func:`distribute_forces`
+    regrouped: each edge enters dA/dr of both its end vertices with perp(e)/2 and dP/dr
+    with -+t.
     """
     require_columns(edge_vec, 2)
     require_columns(area_stress, 3)
     require_columns(forces, 2)
-    for i in range(forces.shape[0]):
-        forces[i, 0] = 0.0
-        forces[i, 1] = 0.0
     for k in range(edges.shape[0]):
         h = uint64(edges[k])
         c1 = he_cell[h]

@@ -27,7 +27,7 @@ import numpy as np
 
 from . import kernel
 
-from .forces import distribute_forces, model_cell_coefficients
+from .forces import add_edge_forces, model_cell_coefficients
 from .geometry import edge_geometry_kernel, geometry_kernel
 from .t1 import (require_listed_edges, t1_sweep, t1_sweep_in_place, trial_decisions,
                  trials_in_place)
@@ -88,7 +88,7 @@ def _advance_kernel(vectorized_trials: bool, any_shape: bool):
                 require_listed_edges(edges, he_twin)
         area_stress = np.empty((cell_he.shape[0], 3))
         tension = np.empty(cell_he.shape[0])
-        forces = np.empty((n_verts, 2))
+        forces = np.zeros((n_verts, 2))  # zeroed again by the Euler loop, which reads them
         for k in range(n_steps):
             # np.bool_: a literal False would compile a second specialisation of the kernel
             if any_shape:  # a constant picks the geometry and the sweep
@@ -136,11 +136,13 @@ def _advance_kernel(vectorized_trials: bool, any_shape: bool):
                 if bad >= 0:
                     return k, BAD_CELL, bad, n_logged
             model_cell_coefficients(area, perimeter, q_active, params, area_stress, tension)
-            distribute_forces(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_inv,
-                              area_stress, tension, forces)
+            add_edge_forces(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_inv,
+                            area_stress, tension, forces)
             for i in range(n_verts):
                 positions[i, 0] += dt_over_gamma * forces[i, 0]
                 positions[i, 1] += dt_over_gamma * forces[i, 1]
+                forces[i, 0] = 0.0
+                forces[i, 1] = 0.0
             if strain_step != 0.0:
                 for i in range(n_verts):
                     positions[i, 0] += strain_step * positions[i, 1]
