@@ -24,7 +24,8 @@ Usage::
     python benchmarks/versus.py HEAD --sizes 100000 --threads 2   # the threaded step kernel
 
 ``--states`` shares the warmed-up tissues of ``step_speed.py``.  The other revision's
-kernel must take the same arguments as this one's (since the T1 memo became an argument).
+kernel must take the same arguments as this one's (since the T1 memo became an argument;
+the threaded kernel's work arrays of either version: ``thread_memos``).
 """
 
 from __future__ import annotations
@@ -74,18 +75,26 @@ def extract(revision: str, folder: Path) -> Path:
     return package
 
 
-def stepper(kernel, tissue: vf.Tissue, model: vf.VertexModel, steps: int, threaded: bool):
+def thread_memos(module, t: vf.Tissue, threads: int) -> tuple:
+    """The work arrays that the threaded step of the version of ``module`` (its
+    ``_kernels.parallel``) keeps from call to call: its split of the edges into one part
+    per thread (``split_memos``), or in versions before it the table of every vertex's
+    outgoing half-edges."""
+    if hasattr(module, "split_memos"):
+        return module.split_memos(t.n_verts, t.edges, threads)
+    return np.empty(t.n_verts + 1, np.int64), np.empty_like(t.he_src), np.zeros(1, np.int8)
+
+
+def stepper(kernel, tissue: vf.Tissue, model: vf.VertexModel, steps: int, memos):
     """A function that advances a copy of ``tissue`` by ``steps`` steps with ``kernel``
-    (the threaded step, which also takes the table of every vertex's outgoing half-edges,
-    if ``threaded``)."""
+    (the threaded step takes the work arrays ``memos(copy)`` too; None for another)."""
     t = tissue.copy()
     g = Geometry.empty(t.n_half_edges, t.n_cells)
     box = t.box.vector.copy()
     log = (np.zeros(1 << 16, np.int64), np.zeros((1 << 16, 4), np.int64),
            np.zeros((1 << 16, 2)), np.zeros(1 << 16, np.int64))
     eligible = np.zeros(t.n_half_edges, np.int8)
-    table = ((np.empty(t.n_verts + 1, np.int64), np.empty_like(t.he_src), np.zeros(1, np.int8))
-             if threaded else ())
+    table = memos(t) if memos else ()
 
     def run():
         kernel(t.positions, t.he_src, t.he_tgt, t.he_cell, t.he_next, t.he_prev, t.he_twin,
@@ -131,9 +140,11 @@ def main() -> None:
                     if n >= defaults.RENUMBER_MIN_CELLS:
                         renumber(t.positions, t.he_src, t.he_tgt, t.he_cell, t.he_next, t.he_prev,
                                  t.he_twin, t.cell_he)
-                ours, mine = stepper(getattr(here, kernel), layouts[0], model, steps, threaded)
+                memos = [(lambda t, m=m: thread_memos(m, t, args.threads)) if threaded else None
+                         for m in (here, other)]
+                ours, mine = stepper(getattr(here, kernel), layouts[0], model, steps, memos[0])
                 theirs, their = stepper(getattr(other, kernel), layouts[1], model, steps,
-                                        threaded)
+                                        memos[1])
                 try:
                     ours(), theirs()  # compile, or load the caches
                 except Exception as error:  # noqa: BLE001 - a kernel of other arguments

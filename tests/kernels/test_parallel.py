@@ -21,67 +21,94 @@ def small_parallel(monkeypatch):
     monkeypatch.setattr(defaults, "PARALLEL_MIN_CELLS", 100)
 
 
-def _outgoing(tissue):
-    start = np.empty(tissue.n_verts + 1, dtype=np.int64)
-    out = np.empty_like(tissue.he_src)
-    parallel.outgoing_half_edges(tissue.he_src, tissue.he_twin, tissue.edges, start, out)
-    return start, out
+def _split(tissue, n_parts):
+    """The threaded kernel's split of the edges of ``tissue`` into ``n_parts`` parts."""
+    owner, shared, spare, split = parallel.split_memos(tissue.n_verts, tissue.edges, n_parts)
+    split[2] = parallel.split_edges(tissue.he_src, tissue.he_twin, tissue.edges, n_parts, owner,
+                                    shared)
+    return owner, shared[:split[2]].copy(), spare
 
 
-def _gathered_forces(tissue, model):
-    """The forces of forces_parallel, read off the Euler step it makes from r = 0 with
-    dt/gamma = 1 (0 + 1 * F is F bit for bit), which it checks against a real step."""
+def _split_by_hand(tissue, n_parts):
+    """``owner`` and ``shared`` of the split, from their definitions."""
+    edges = tissue.edges
+    part = np.empty(tissue.n_half_edges, np.int64)  # the part of every half-edge's edge
+    for k, h in enumerate(edges):
+        part[h] = part[tissue.he_twin[h]] = k * n_parts // len(edges)
+    parts_at = [set() for _ in range(tissue.n_verts)]
+    for h in range(tissue.n_half_edges):
+        parts_at[tissue.he_src[h]].add(part[h])
+    owner = np.array([min(p) if len(p) == 1 else parallel.SHARED for p in parts_at])
+    ends = (tissue.he_src[edges], tissue.he_tgt[edges])
+    shared = edges[(owner[ends[0]] == parallel.SHARED) | (owner[ends[1]] == parallel.SHARED)]
+    return owner, shared
+
+
+def _threaded_forces(tissue, model, n_parts):
+    """The forces of forces_parallel on ``n_parts`` parts, read off the Euler step it makes
+    from r = 0 with dt/gamma = 1 (0 + 1 * F is F bit for bit), which it checks against a
+    real step; it must leave its force and spare arrays zero."""
     g = vf.compute_geometry(tissue, model.shape_tensor)
     area_stress, tension = np.empty((tissue.n_cells, 3)), np.empty(tissue.n_cells)
     forces.model_cell_coefficients(g.area, g.perimeter, g.q_active, model.vector, area_stress,
                                    tension)
-    pull = np.empty((tissue.n_half_edges, 2))
+    owner, shared, spare = _split(tissue, n_parts)
+    if n_parts > 1:
+        assert np.count_nonzero(owner == parallel.SHARED) > 3, "no vertex where parts meet"
 
     def moved(start, dt):
         out = start.copy()
-        parallel.forces_parallel(tissue.he_cell, tissue.he_twin, tissue.edges, g.edge_vec,
-                                 g.edge_inv, *_outgoing(tissue), area_stress, tension, pull,
-                                 out, dt, 0.0)
+        work = np.zeros_like(out)
+        parallel.forces_parallel(tissue.he_src, tissue.he_tgt, tissue.he_cell, tissue.he_twin,
+                                 tissue.edges, g.edge_vec, g.edge_inv, area_stress, tension,
+                                 n_parts, owner, shared, spare, work, out, dt, 0.0)
+        assert not work.any() and not spare.any()
         return out
 
-    gathered = moved(np.zeros_like(tissue.positions), 1.0)
+    threaded = moved(np.zeros_like(tissue.positions), 1.0)
     dt = 0.01
-    assert np.array_equal(moved(tissue.positions, dt), tissue.positions + dt * gathered)
-    return gathered
+    assert np.array_equal(moved(tissue.positions, dt), tissue.positions + dt * threaded)
+    return threaded
 
 
+@pytest.mark.parametrize("n_parts", [1, 2, 3, 7])
 @pytest.mark.parametrize("shape", ["edge", "area_inertia"])
-def test_gathered_forces_are_the_scattered_ones_bit_for_bit_and_the_reference(shape):
-    tissue = vf.voronoi(60, seed=3)
+@pytest.mark.parametrize("order", ["built", "renumbered"])
+def test_threaded_forces_are_the_scattered_ones_bit_for_bit_and_the_reference(order, shape,
+                                                                               n_parts):
+    """On any number of parts (more than threads, or as many: then two threads add to the
+    vertices where parts meet at once, and what they leave must be overwritten), in the
+    order a Voronoi tissue is built in (most vertices shared) and in memory order (parts
+    that are regions, few shared)."""
+    tissue = vf.voronoi(60 if order == "built" else 400, seed=3)
+    if order == "renumbered":
+        tissue.renumber()
     tissue = ref.sheared(tissue, 0.3)
     model = vf.VertexModel(beta=0.4, P0=3.7, shape_tensor=shape)
-    gathered = _gathered_forces(tissue, model)
-    scale = np.abs(gathered).max()
+    threaded = _threaded_forces(tissue, model, n_parts)
+    scale = np.abs(threaded).max()
     # the scatter's terms summed in the scatter's order
-    np.testing.assert_array_equal(gathered, model.forces(tissue))
-    np.testing.assert_allclose(gathered, ref.forces(tissue, model), rtol=0, atol=1e-12 * scale)
+    np.testing.assert_array_equal(threaded, model.forces(tissue))
+    np.testing.assert_allclose(threaded, ref.forces(tissue, model), rtol=0, atol=1e-12 * scale)
 
 
-def test_gathered_forces_on_a_free_sheet():
+def test_threaded_forces_on_a_free_sheet():
     tissue = ref.free_square_sheet(3, noise=0.05, seed=2)
     model = vf.VertexModel(beta=0.2)
-    gathered = _gathered_forces(tissue, model)
-    np.testing.assert_array_equal(gathered, model.forces(tissue))
-    np.testing.assert_allclose(gathered, ref.forces(tissue, model), rtol=0, atol=1e-12)
+    threaded = _threaded_forces(tissue, model, 2)
+    np.testing.assert_array_equal(threaded, model.forces(tissue))
+    np.testing.assert_allclose(threaded, ref.forces(tissue, model), rtol=0, atol=1e-12)
 
 
-def test_outgoing_half_edges_updated_at_the_flips_equal_a_full_recount():
+def test_the_split_of_the_edges_updated_at_the_flips_equals_a_fresh_split():
     from vertexflow.physics.t1 import flippable_edges, t1_flip
 
     tissue = vf.voronoi(60, seed=3)
-    start, vert_out = _outgoing(tissue)
-    assert np.array_equal(start[1:] - start[:-1], tissue.vertex_degrees())
-    for i in range(tissue.n_verts):  # every vertex's half-edges, in the order of their edges
-        listed = vert_out[start[i]:start[i + 1]]
-        assert np.all(tissue.he_src[listed] == i)
-        keys = np.minimum(listed, tissue.he_twin[listed])
-        assert np.all(np.diff(keys) > 0)
-    before = vert_out.copy()
+    n_parts = 3
+    owner, shared, _ = _split(tissue, n_parts)
+    by_hand = _split_by_hand(tissue, n_parts)
+    np.testing.assert_array_equal(owner, by_hand[0])
+    np.testing.assert_array_equal(shared, by_hand[1])
     flipped = []
     for h in flippable_edges(tissue)[::3]:
         if len(flipped) < 8 and h in flippable_edges(tissue):  # still, after the others
@@ -89,12 +116,21 @@ def test_outgoing_half_edges_updated_at_the_flips_equal_a_full_recount():
             flipped.append(h)
     flipped = np.array(flipped)
     tissue.validate()
-    parallel.update_outgoing(tissue.he_src, tissue.he_prev, tissue.he_twin, flipped, start,
-                             vert_out)
-    full_start, full = _outgoing(tissue)
-    assert len(flipped) == 8 and not np.array_equal(full, before), "the flips changed nothing"
-    np.testing.assert_array_equal(start, full_start)
-    np.testing.assert_array_equal(vert_out, full)
+    before = owner.copy()
+    memo = np.empty(tissue.n_edges, dtype=shared.dtype)
+    memo[:shared.shape[0]] = shared
+    n = parallel.update_split(tissue.he_src, tissue.he_prev, tissue.he_twin, tissue.edges,
+                              n_parts, flipped, owner, memo, shared.shape[0])
+    fresh = _split(tissue, n_parts)
+    assert len(flipped) == 8 and not np.array_equal(fresh[0], before), "the flips changed nothing"
+    np.testing.assert_array_equal(owner, fresh[0])
+    np.testing.assert_array_equal(memo[:n], fresh[1])
+
+
+def test_the_split_is_of_at_least_one_part():
+    tissue = vf.voronoi(20, seed=1)
+    with pytest.raises(ValueError, match="at least one part"):
+        parallel.split_memos(tissue.n_verts, tissue.edges, 0)
 
 
 def _fluid(seed=4):
@@ -118,8 +154,11 @@ def test_only_large_tissues_on_several_threads_take_the_parallel_kernels(small_p
 
 
 @TWO_THREADS
-def test_trajectories_do_not_depend_on_the_thread_count_or_on_chunks(small_parallel):
+@pytest.mark.parametrize("order", ["built", "renumbered"])
+def test_trajectories_do_not_depend_on_the_thread_count_or_on_chunks(small_parallel, order):
     tissue, model = _fluid()
+    if order == "renumbered":  # few vertices where the threads' parts of the edges meet
+        tissue.renumber()
     runs = []
     for threads, chunks in ((1, [400]), (2, [400]), (2, [200, 200])):  # records every 100
         t = tissue.copy()

@@ -1,8 +1,8 @@
 """The time step of large tissues on several threads (numba ``prange``).
 
 :func:`advance_parallel` is :func:`vertexflow._kernels.integrate.advance` with the
-per-edge, per-cell and per-vertex passes spread over threads.  Every pass writes each
-output from one thread only and sums nothing across threads:
+per-edge, per-cell and per-vertex passes spread over threads.  No pass sums anything
+across threads, and every output it keeps is written by one thread:
 
 * edge vectors: one edge (and its twin) per iteration; the count of short edges is an
   integer reduction, exact in any order;
@@ -14,19 +14,19 @@ output from one thread only and sums nothing across threads:
   candidates at a time in a vectorized loop (:func:`trial_decisions_parallel`); the sweep
   uses them wherever no flip has changed the candidate's cells, so it makes the same
   flips as the serial one, bit for bit;
-* forces are *gathered*: every vertex sums the forces of the edges around it, from zero
-  and in the order in which the serial scatter
-  (:func:`~vertexflow._kernels.forces.distribute_forces`, which would race on threads)
-  adds them to it, that of their edges in ``edges`` (a table of every vertex's outgoing
-  half-edges in that order, updated at the two vertices of every flip).
+* forces: the edges are split into one stretch of ``edges`` per thread
+  (:func:`split_edges`), and each thread scatters the forces of its stretch to their
+  ends as the one-thread scatter does (:func:`~vertexflow._kernels.forces.add_edge_forces`),
+  so that every vertex whose edges all lie in one stretch sums its terms from zero in the
+  order of ``edges``; at the few vertices where stretches meet (a border across the
+  tissue, in memory order) two threads may add at once, and those vertices' forces are
+  summed again on one thread, from zero in the same order (:func:`forces_parallel`).
 
 So a step makes the arithmetic of the one-thread kernel
 (:func:`~vertexflow._kernels.integrate.advance`) bit for bit, on any number of threads,
 and a resumed run repeats an uninterrupted one.  A run takes this kernel only on more
-than one thread: on one, its extra pass over the half-edges (the forces of every edge on
-its ends, stored to be gathered) makes it 8-22 % slower than the scatter at 10^4-10^5
-cells.  The kernels are compiled on first use only, so runs of small tissues never pay
-for their compilation.
+than one thread: on one, the one-thread kernel is faster.  The kernels are compiled on
+first use only, so runs of small tissues never pay for their compilation.
 """
 
 from __future__ import annotations
@@ -34,14 +34,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange, uint64
 
-from . import forces, geometry, inline_twins, kernel
+from . import forces, geometry, inline_twins, inner_kernel, kernel
 from .box import box_scalars, min_image
-from .forces import edge_force
+from .forces import add_edge_forces
 from .geometry import _inertia_q
 from .integrate import BAD_CELL, LOG_FULL, OK
 from .memory import require_columns
-from .t1 import (_decide_block, require_listed_edges, short_entries, t1_sweep,
-                 trials_in_place)
+from .t1 import (_decide_block, _entry, _scalar, require_listed_edges, short_entries,
+                 t1_sweep, trials_in_place)
 
 # numba inlines these into the parallel loops (LLVM does not inline calls there, and a
 # call per edge or cell passing arrays costs more than the work); the edge's twin calls
@@ -90,118 +90,147 @@ def geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edge
     return (bad if bad < n_cells else -1), n_short
 
 
-@kernel
-def outgoing_half_edges(he_src, he_twin, edges, vert_start, vert_out):
-    """The half-edges leaving every vertex, in the order in which
-    :func:`~vertexflow._kernels.forces.distribute_forces` adds their forces to it.
+#: ``owner`` of a vertex whose edges lie in more than one part (:func:`split_edges`).
+SHARED = -1
 
-    Fills ``vert_start`` (V + 1,) and ``vert_out`` (H,): the half-edges leaving vertex i
-    are ``vert_out[vert_start[i]:vert_start[i + 1]]``, in the order of their edges in
-    ``edges``, which is ascending (:attr:`~vertexflow.mesh.Tissue.edges`; an edge ``e``
-    adds to its source with ``e`` and to its target with ``twin[e]``).  T1 flips keep
-    every vertex's number of edges, so only the lists of the flipped edges' ends change
-    (:func:`update_outgoing`)."""
-    n_v = vert_start.shape[0] - 1
-    for i in range(n_v + 1):
-        vert_start[i] = 0
-    for h in range(he_src.shape[0]):
-        vert_start[he_src[h] + 1] += 1
-    for i in range(n_v):
-        vert_start[i + 1] += vert_start[i]
-    filled = vert_start[:n_v].copy()
+
+@kernel
+def split_edges(he_src, he_twin, edges, n_parts, owner, shared):
+    """Split ``edges`` into ``n_parts`` parts for :func:`forces_parallel` and find the
+    vertices where parts meet; return the number of entries of ``shared``.
+
+    Part p is the stretch ``edges[part_start(p):part_start(p + 1)]``
+    (:func:`part_start`).  ``owner`` (V,) gets the part of every vertex whose edges all
+    lie in one part, and :data:`SHARED` for the others; ``shared`` gets, in the order of
+    ``edges``, every edge with an end at a shared vertex (:func:`list_shared_edges`).  In
+    a tissue kept in memory order (``Tissue.renumber``) the parts are regions of the
+    tissue and the shared vertices lie along their borders: 512 of 2·10^5 vertices at
+    10^5 cells in two parts."""
+    n_edges = edges.shape[0]
+    for v in range(owner.shape[0]):
+        owner[v] = n_parts  # no edge seen yet
+    for k in range(n_edges):
+        p = _part_of(k, n_edges, n_parts)
+        h = edges[k]
+        for end in range(2):
+            v = he_src[h] if end == 0 else he_src[he_twin[h]]
+            if owner[v] == n_parts:
+                owner[v] = p
+            elif owner[v] != p:
+                owner[v] = SHARED
+    return list_shared_edges(he_src, he_twin, edges, owner, shared)
+
+
+@_scalar
+def part_start(p, n_edges, n_parts):
+    """The first entry of ``edges`` in part ``p`` of :func:`split_edges`: ceil(E p / P)."""
+    return (n_edges * p + n_parts - 1) // n_parts
+
+
+@_scalar
+def _part_of(k, n_edges, n_parts):
+    """The part of entry ``k`` of ``edges``: floor(k P / E), the p with
+    ``part_start(p) <= k < part_start(p + 1)``."""
+    return (k * n_parts) // n_edges
+
+
+@inner_kernel
+def list_shared_edges(he_src, he_twin, edges, owner, shared):
+    """Write to ``shared``, in the order of ``edges``, every edge with an end at a vertex
+    that ``owner`` marks :data:`SHARED`; return their number."""
+    n = 0
     for k in range(edges.shape[0]):
-        e = edges[k]
-        t = he_twin[e]
-        vert_out[filled[he_src[e]]] = e
-        filled[he_src[e]] += 1
-        vert_out[filled[he_src[t]]] = t
-        filled[he_src[t]] += 1
+        h = edges[k]
+        if owner[he_src[h]] == SHARED or owner[he_src[he_twin[h]]] == SHARED:
+            shared[n] = h
+            n += 1
+    return n
 
 
 @kernel
-def update_outgoing(he_src, he_prev, he_twin, flipped, vert_start, vert_out):
-    """:func:`outgoing_half_edges` after the flips of the half-edges ``flipped``, for the
-    only vertices whose outgoing half-edges a flip changes: its two ends (the half-edges
-    after h in C1 and C2 change their source between them).  The half-edges leaving a
-    vertex are its rotation cycle ``g, twin[prev[g]], ...``; each list is sorted by the
-    position of its edges in ``edges``, that is by ``min(g, twin[g])``."""
+def update_split(he_src, he_prev, he_twin, edges, n_parts, flipped, owner, shared, n_shared):
+    """:func:`split_edges` after the flips of the half-edges ``flipped``; return the new
+    number of entries of ``shared``.  A flip changes the edges of its two ends only (the
+    half-edges after h in C1 and C2 change their source between them), whose parts are
+    found again from their rotation cycles ``g, twin[prev[g]], ...``; the list of shared
+    edges is made again only if one of them is or was shared (in half a percent of the
+    flips at 10^5 cells in two parts)."""
+    n_edges = edges.shape[0]
+    changed = False
     for j in range(flipped.shape[0]):
         for end in range(2):  # not a tuple: flipped and he_twin may differ in dtype
             g0 = flipped[j] if end == 0 else he_twin[flipped[j]]
-            first = vert_start[he_src[g0]]
-            n = 0
+            part = n_parts
             g = g0
             while True:
-                vert_out[first + n] = g
-                n += 1
+                p = _part_of(_entry(edges, min(g, he_twin[g])), n_edges, n_parts)
+                part = p if part == n_parts or part == p else SHARED
                 g = he_twin[he_prev[g]]
                 if g == g0:
                     break
-            for a in range(first + 1, first + n):  # insertion sort: a handful of entries
-                g = vert_out[a]
-                key = min(g, he_twin[g])
-                b = a
-                while b > first and min(vert_out[b - 1], he_twin[vert_out[b - 1]]) > key:
-                    vert_out[b] = vert_out[b - 1]
-                    b -= 1
-                vert_out[b] = g
+            v = he_src[g0]
+            changed = changed or owner[v] == SHARED or part == SHARED
+            owner[v] = part
+    if changed:
+        return list_shared_edges(he_src, he_twin, edges, owner, shared)
+    return n_shared
+
+
+def split_memos(n_verts: int, edges: np.ndarray, n_parts: int) -> tuple:
+    """The work arrays of :func:`advance_parallel` that a run keeps from kernel call to
+    kernel call with the T1 memo, for a split of ``edges`` into ``n_parts`` parts (one per
+    thread), which the kernel makes at its first call (:func:`split_edges`) and updates at
+    every flip: ``owner`` (V,), ``shared`` (E,), ``spare`` (V, 2) zeros and ``split`` =
+    (parts, whether the split is made, entries of ``shared``)."""
+    if n_parts < 1:
+        raise ValueError(f"n_parts = {n_parts}; the edges are split into at least one part")
+    return (np.empty(n_verts, dtype=np.int32), np.empty_like(edges), np.zeros((n_verts, 2)),
+            np.array([n_parts, 0, 0], dtype=np.int64))
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def forces_parallel(he_cell, he_twin, edges, edge_vec, edge_inv, vert_start, vert_out,
-                    area_stress, tension, pull, positions, dt_over_gamma, strain_step):
-    """From the per-cell stress coefficients (``area_stress``, ``tension``), the force of
-    every edge on its two ends, then the force on every vertex gathered from its edges
-    (the forces of :func:`~vertexflow._kernels.forces.distribute_forces` bit for bit) and
-    the vertex moved by them: ``r += (dt/gamma) F``, then the affine shear
-    ``x += strain_step * y`` (in the gather's loop, to save a fork and join of the threads;
-    the forces themselves are not stored).
+def forces_parallel(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_inv, area_stress,
+                    tension, n_parts, owner, shared, spare, forces, positions, dt_over_gamma,
+                    strain_step):
+    """From the per-cell stress coefficients (``area_stress``, ``tension``), the forces of
+    :func:`~vertexflow._kernels.forces.distribute_forces` bit for bit, and every vertex
+    moved by them: ``r += (dt/gamma) F``, then the affine shear ``x += strain_step * y``;
+    ``forces`` (V, 2) must hold zeros, and is zeroed again as it is read.
 
-    ``pull`` (H, 2) is a work array: ``pull[g]`` is the force of the edge of g on the
-    source of g, evaluated as the scatter does (on the edge's half-edge in ``edges``, by
-    :func:`~vertexflow._kernels.forces.edge_force`), so each term has the scatter's bits;
-    every vertex sums them from zero in the scatter's order, that of
-    ``vert_start, vert_out`` (:func:`outgoing_half_edges`).
-    """
-    for k in prange(edges.shape[0]):
-        # in the loop's body, which numba compiles as a function of its own (9 % faster)
-        require_columns(edge_vec, 2)
-        require_columns(area_stress, 3)
-        require_columns(pull, 2)
-        h = uint64(edges[k])
-        t = uint64(he_twin[h])
-        # the load of the scatter: Sigma_1 - Sigma_2 and T_1 + T_2 (a missing cell: zero)
-        c1 = he_cell[h]
-        c2 = he_cell[t]
-        sxx = 0.0
-        sxy = 0.0
-        syy = 0.0
-        tt = 0.0
-        if c1 >= 0:
-            sxx = area_stress[c1, 0]
-            sxy = area_stress[c1, 1]
-            syy = area_stress[c1, 2]
-            tt = tension[c1]
-        if c2 >= 0:
-            sxx -= area_stress[c2, 0]
-            sxy -= area_stress[c2, 1]
-            syy -= area_stress[c2, 2]
-            tt += tension[c2]
-        ax, ay, tx, ty = edge_force(sxx, sxy, syy, tt, edge_vec[h, 0], edge_vec[h, 1], edge_inv[h])
-        pull[h, 0] = ax + tx
-        pull[h, 1] = ay + ty
-        pull[t, 0] = ax - tx
-        pull[t, 1] = ay - ty
+    Each of the ``n_parts`` parts of :func:`split_edges` (``owner``) is one iteration of a
+    parallel loop, which adds its edges' forces to their ends in the order of ``edges``
+    (:func:`~vertexflow._kernels.forces.add_edge_forces`, the one-thread scatter): a
+    vertex whose edges all lie in one part gets the scatter's sum, term by term from zero.
+    At the vertices where parts meet, two parts may add at once, and what they leave is
+    overwritten: the edges ``shared`` that touch those vertices are scattered again, on
+    one thread, in the order of ``edges``, into ``spare`` (V, 2) zeros (which the pass
+    leaves zero again), whose rows of the shared vertices are then the scatter's sums."""
+    n_edges = edges.shape[0]
+    for p in prange(n_parts):
+        add_edge_forces(he_src, he_tgt, he_cell, he_twin,
+                        edges[part_start(p, n_edges, n_parts):part_start(p + 1, n_edges, n_parts)],
+                        edge_vec, edge_inv, area_stress, tension, forces)
+    add_edge_forces(he_src, he_tgt, he_cell, he_twin, shared, edge_vec, edge_inv, area_stress,
+                    tension, spare)
+    for k in range(shared.shape[0]):
+        for end in range(2):
+            v = he_src[shared[k]] if end == 0 else he_tgt[shared[k]]
+            if owner[v] == SHARED:
+                forces[v, 0] = spare[v, 0]
+                forces[v, 1] = spare[v, 1]
+    for k in range(shared.shape[0]):
+        for end in range(2):
+            v = he_src[shared[k]] if end == 0 else he_tgt[shared[k]]
+            spare[v, 0] = 0.0
+            spare[v, 1] = 0.0
     for i in prange(positions.shape[0]):
-        require_columns(pull, 2)
-        fx = 0.0
-        fy = 0.0
-        for a in range(vert_start[i], vert_start[i + 1]):
-            g = uint64(vert_out[a])
-            fx += pull[g, 0]
-            fy += pull[g, 1]
-        positions[i, 0] += dt_over_gamma * fx
-        positions[i, 1] += dt_over_gamma * fy
+        # in the loop's body, which numba compiles as a function of its own
+        require_columns(forces, 2)
+        require_columns(positions, 2)
+        positions[i, 0] += dt_over_gamma * forces[i, 0]
+        positions[i, 1] += dt_over_gamma * forces[i, 1]
+        forces[i, 0] = 0.0
+        forces[i, 1] = 0.0
         if strain_step != 0.0:
             positions[i, 0] += strain_step * positions[i, 1]
 
@@ -254,24 +283,26 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
                      edges, box, params, shape_code, dt_over_gamma, strain_step, n_steps,
                      t1_rule, t1_threshold, t1_new_length, edge_vec, edge_len, edge_inv, area,
                      perimeter, q_edge, q_active, centre, log_edge, log_cells, log_xy, log_step,
-                     n_logged, first_step, eligible, vert_start, vert_out, table_ready):
+                     n_logged, first_step, eligible, owner, shared, spare, split):
     """:func:`~vertexflow._kernels.integrate.advance` (same arguments, same returns, the
     same arithmetic) with the passes of this module; the thread count is numba's
-    (``numba.set_num_threads``).  ``vert_start, vert_out`` is the table of
-    :func:`outgoing_half_edges`, kept by the caller with the T1 memo ``eligible``: built
-    here if ``table_ready[0]`` is 0 (which it then sets to 1), and updated at every flip."""
+    (``numba.set_num_threads``).  ``owner, shared, spare, split`` are the arrays of
+    :func:`split_memos`, kept by the caller with the T1 memo ``eligible``: the edges are
+    split into ``split[0]`` parts (:func:`split_edges`) here if ``split[1]`` is 0 (which
+    it then sets to 1), and the split is updated at every flip."""
     capacity = log_edge.shape[0]
     area_stress = np.empty((cell_he.shape[0], 3))
     tension = np.empty(cell_he.shape[0])
-    pull = np.empty((he_src.shape[0], 2))
+    forces = np.zeros((positions.shape[0], 2))  # zeroed again by forces_parallel
     trials = trials_in_place(t1_rule, shape_code)
     decisions = np.empty(edges.shape[0] if trials else 0, dtype=np.int8)
     short = np.empty(edges.shape[0] if trials else 0, dtype=np.int64)
-    if trials:
+    n_parts = split[0]
+    if trials or split[1] == 0:  # the split finds entries as the sweep does (_entry)
         require_listed_edges(edges, he_twin)
-    if table_ready[0] == 0:
-        outgoing_half_edges(he_src, he_twin, edges, vert_start, vert_out)
-        table_ready[0] = 1
+    if split[1] == 0:
+        split[2] = split_edges(he_src, he_twin, edges, n_parts, owner, shared)
+        split[1] = 1
     for k in range(n_steps):
         bad, n_short = geometry_parallel(positions, he_src, he_tgt, he_next, he_twin, cell_he,
                                          edges, box, shape_code, edge_vec, edge_len, edge_inv,
@@ -294,17 +325,18 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
                                      edge_len, edge_inv, area, perimeter, q_edge, q_active,
                                      log_edge, log_cells, log_xy, log_step, n_logged,
                                      first_step + k, decisions, short[:n_listed])
-            if n_logged > n_before:  # flips change which half-edges leave their vertices
-                update_outgoing(he_src, he_prev, he_twin, log_edge[n_before:n_logged],
-                                vert_start, vert_out)
+            if n_logged > n_before:  # flips change the edges of their ends
+                split[2] = update_split(he_src, he_prev, he_twin, edges, n_parts,
+                                        log_edge[n_before:n_logged], owner, shared, split[2])
                 for j in range(n_before, n_logged):  # and the shapes of their four cells
                     for i in range(4):
                         _cell_coefficients(area, perimeter, q_active, params, area_stress,
                                            tension, log_cells[j, i])
             if bad >= 0:
                 return k, BAD_CELL, bad, n_logged
-        forces_parallel(he_cell, he_twin, edges, edge_vec, edge_inv, vert_start, vert_out,
-                        area_stress, tension, pull, positions, dt_over_gamma, strain_step)
+        forces_parallel(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_inv,
+                        area_stress, tension, n_parts, owner, shared[:split[2]], spare, forces,
+                        positions, dt_over_gamma, strain_step)
         if strain_step != 0.0:
             box[2] += strain_step
         if 2 * n_logged >= capacity:

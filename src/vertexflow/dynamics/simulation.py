@@ -238,10 +238,10 @@ class Simulation:
                      and t.n_cells >= defaults.VECTORIZED_TRIALS_MIN_CELLS
                      and trials_in_place.py_func(self._t1_code, self.model.shape_code))
         ask_at_record = False
-        # the T1 sweep's eligibility memo and the threaded kernel's table of the half-edges
-        # leaving every vertex, kept from kernel call to kernel call; they depend on the
+        # the T1 sweep's eligibility memo and the threaded kernel's split of the edges into
+        # one part per thread, kept from kernel call to kernel call; they depend on the
         # topology, so renumbering and updaters reset them
-        eligible, vertex_table = self._topology_memos(advance)
+        eligible, split = self._topology_memos(advance)
         bar = progress_bar(int(n_steps), bool(progress), unit="step",
                            desc=progress if isinstance(progress, str) else "simulating")
         try:
@@ -250,7 +250,7 @@ class Simulation:
                     if updater.trigger(self.step):
                         updater.update(self)
                         t.check_arrays()  # an updater may have changed the tissue
-                        eligible, vertex_table = self._topology_memos(advance)
+                        eligible, split = self._topology_memos(advance)
                 natural = min(target, (self.step // self.record_every + 1) * self.record_every,
                               *(u.trigger.next_step(self.step + 1) for u in updaters))
                 stop = min(natural, self.step + max(1, CHUNK_VERTEX_STEPS // t.n_verts))
@@ -261,7 +261,7 @@ class Simulation:
                         stop - self.step, self._t1_code, self.t1_threshold, self.t1_new_length,
                         g.edge_vec, g.edge_len, g.edge_inv, g.area, g.perimeter, g.q_edge,
                         g.q_active, g.centre, self._log_edge, self._log_cells, self._log_xy,
-                        self._log_step, 0, self.step, eligible, *vertex_table)
+                        self._log_step, 0, self.step, eligible, *split)
                 if ask_at_record:  # after a record that followed steps of this run
                     ask_at_record = False
                     if background.ready(integrate.advance_vectorized, args):
@@ -285,7 +285,7 @@ class Simulation:
                     raise self._blow_up(failed_at, cell)
                 if self.step % self.record_every == 0:
                     if self._renumber():
-                        eligible, vertex_table = self._topology_memos(advance)
+                        eligible, split = self._topology_memos(advance)
                     last = self._record(writers, T1Records.join(pending))
                     pending = []
                     ask_at_record = vectorize
@@ -311,14 +311,14 @@ class Simulation:
 
     def _topology_memos(self, advance) -> tuple:
         """Fresh work arrays that a kernel fills and keeps up to date through its flips:
-        the T1 eligibility memo and, for the threaded kernel, the table of every vertex's
-        outgoing half-edges (``vert_start, vert_out, ready``; built by its first call)."""
+        the T1 eligibility memo and, for the threaded kernel, its split of the edges into
+        one part per thread of numba's current count
+        (:func:`~vertexflow._kernels.parallel.split_memos`; made by its first call)."""
         t = self.tissue
         eligible = np.zeros(t.n_half_edges, dtype=np.int8)
         if advance is not parallel.advance_parallel:
             return eligible, ()
-        return eligible, (np.empty(t.n_verts + 1, dtype=np.int64), np.empty_like(t.he_src),
-                          np.zeros(1, dtype=np.int8))
+        return eligible, parallel.split_memos(t.n_verts, t.edges, numba.get_num_threads())
 
     def _renumber(self) -> bool:
         """Keep a large tissue's memory order coherent (see ``Tissue.renumber``): at the
