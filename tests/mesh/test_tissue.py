@@ -362,3 +362,68 @@ def test_from_arrays_refuses_float_indices_and_self_intersecting_cells():
         vf.from_arrays([[0, 0], [1, 0], [0, 1]], [[0, 1, 2.7]])
     with pytest.raises(MeshError, match="intersects itself"):
         vf.from_arrays([[0, 0], [2, 0], [2, 2], [1, -1], [0, 2]], [[0, 1, 2, 3, 4]])
+
+
+def _first(mask) -> int:
+    return int(np.flatnonzero(mask)[0])
+
+
+def _link_corruptions():
+    """(name, corrupt(t), expected message(t)) for every check of LINK_CHECKS, each
+    failing alone; the expected half-edge is found by the check's NumPy definition."""
+    def index_of(t):
+        return np.arange(t.n_half_edges)
+
+    def set_at(name, i, value):
+        def corrupt(t):
+            getattr(t, name)[i] = value(t)
+        return corrupt
+
+    return [
+        ("he_src", set_at("he_src", 5, lambda t: t.n_verts),
+         lambda t: f"he_src holds indices outside 0..{t.n_verts - 1}"),
+        ("he_tgt", set_at("he_tgt", 7, lambda t: -1),
+         lambda t: f"he_tgt holds indices outside 0..{t.n_verts - 1}"),
+        ("he_next", set_at("he_next", 3, lambda t: t.n_half_edges),
+         lambda t: f"he_next holds indices outside 0..{t.n_half_edges - 1}"),
+        ("he_prev", set_at("he_prev", 9, lambda t: -2),
+         lambda t: f"he_prev holds indices outside 0..{t.n_half_edges - 1}"),
+        ("he_twin", set_at("he_twin", 4, lambda t: t.n_half_edges + 3),
+         lambda t: f"he_twin holds indices outside 0..{t.n_half_edges - 1}"),
+        ("cell_he", set_at("cell_he", 2, lambda t: t.n_half_edges),
+         lambda t: f"cell_he holds indices outside 0..{t.n_half_edges - 1}"),
+        ("he_cell", set_at("he_cell", 6, lambda t: t.n_cells),
+         lambda t: f"he_cell holds values outside -1..{t.n_cells - 1}"),
+        ("twin of twin", set_at("he_twin", 40, lambda t: t.he_twin[12]),
+         lambda t: f"half-edge {_first(t.he_twin[t.he_twin] != index_of(t))}: twin of twin "
+                   "is not the half-edge itself"),
+        ("src of next", set_at("he_tgt", 33, lambda t: (t.he_tgt[33] + 1) % t.n_verts),
+         lambda t: f"half-edge {_first(t.he_src[t.he_next] != t.he_tgt)}: next does not "
+                   "start where the half-edge ends (src[next] != tgt)"),
+        ("prev of next", set_at("he_prev", 21, lambda t: t.he_prev[22]),
+         lambda t: f"half-edge {_first(t.he_prev[t.he_next] != index_of(t))}: "
+                   "prev[next[h]] != h"),
+        ("cell of next", set_at("he_cell", 50, lambda t: (t.he_cell[50] + 1) % t.n_cells),
+         lambda t: f"half-edge {_first(t.he_cell[t.he_next] != t.he_cell)}: next leaves "
+                   "the cell (cell[next] != cell)"),
+        ("edge list", lambda t: t.__dict__.__setitem__(
+            "_edges", np.where(np.arange(t.n_edges) == 8, t.he_twin[t.edges], t.edges)),
+         lambda t: "the edge list does not match the twins (rebuild the tissue)"),
+    ]
+
+
+@pytest.mark.parametrize("name, corrupt, message", _link_corruptions(),
+                         ids=[c[0] for c in _link_corruptions()])
+def test_every_link_check_names_its_first_failure(name, corrupt, message):
+    """The one-kernel checks of check_arrays (vertexflow._kernels.links) give the message,
+    and the first failing half-edge, of the check's NumPy definition."""
+    from vertexflow._kernels.links import LINK_CHECKS
+
+    assert name in LINK_CHECKS or f"{name} range" in LINK_CHECKS
+    t = vf.hexagonal(30, seed=1)
+    t.check_arrays()
+    corrupt(t)
+    expected = message(t)
+    with pytest.raises(MeshError) as caught:
+        t.check_arrays()
+    assert str(caught.value) == expected

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._kernels.links import LINK_CHECKS, first_link_failures
 from .._kernels.order import renumber_kernel
 from ..errors import MeshError
 from .box import Box
@@ -292,24 +293,15 @@ class Tissue:
         if not np.all(np.isfinite(self.positions)):
             bad = int(np.flatnonzero(~np.isfinite(self.positions).all(axis=1))[0])
             raise MeshError(f"vertex {bad} has a non-finite position {self.positions[bad]}")
-        _check_range("he_src", self.he_src, n_v)
-        _check_range("he_tgt", self.he_tgt, n_v)
-        _check_range("he_next", self.he_next, n_h)
-        _check_range("he_prev", self.he_prev, n_h)
-        _check_range("he_twin", self.he_twin, n_h)
-        _check_range("cell_he", self.cell_he, n_h)
-        if np.any((self.he_cell < NO_CELL) | (self.he_cell >= n_c)):
-            raise MeshError(f"he_cell holds values outside -1..{n_c - 1}")
-        h = np.arange(n_h)
-        _first_failure("twin of twin is not the half-edge itself", self.he_twin[self.he_twin] != h)
-        _first_failure("next does not start where the half-edge ends (src[next] != tgt)",
-                       self.he_src[self.he_next] != self.he_tgt)
-        _first_failure("prev[next[h]] != h", self.he_prev[self.he_next] != h)
-        _first_failure("next leaves the cell (cell[next] != cell)",
-                       self.he_cell[self.he_next] != self.he_cell)
+        first = np.empty(len(LINK_CHECKS), dtype=np.int64)
         edges = self.edges
-        if edges.shape != (n_h // 2,) or np.any(self.he_twin[edges] < edges):
-            raise MeshError("the edge list does not match the twins (rebuild the tissue)")
+        first_link_failures(self.he_src, self.he_tgt, self.he_cell, self.he_next, self.he_prev,
+                            self.he_twin, self.cell_he, edges, n_v, n_c, first)
+        for check, index in zip(LINK_CHECKS, first):
+            if index >= 0:
+                raise MeshError(_link_failure(check, int(index), n_v, n_h, n_c))
+        if edges.shape != (n_h // 2,):
+            raise MeshError(_link_failure("edge list", 0, n_v, n_h, n_c))
 
     def validate(self) -> None:
         """Check every mesh invariant; raise :class:`MeshError` naming the first that fails.
@@ -457,9 +449,22 @@ def _cycle_labels(next_: np.ndarray) -> np.ndarray:
         jump = jump[jump]
 
 
-def _check_range(name: str, arr: np.ndarray, n: int) -> None:
-    if arr.size and (arr.min() < 0 or arr.max() >= n):
-        raise MeshError(f"{name} holds indices outside 0..{n - 1}")
+def _link_failure(check: str, index: int, n_verts: int, n_half: int, n_cells: int) -> str:
+    """The message of a failed check of :data:`~vertexflow._kernels.links.LINK_CHECKS` at
+    ``index``."""
+    if check.endswith(" range"):
+        name = check[:-len(" range")]
+        if name == "he_cell":
+            return f"he_cell holds values outside -1..{n_cells - 1}"
+        n = n_verts if name in ("he_src", "he_tgt") else n_half
+        return f"{name} holds indices outside 0..{n - 1}"
+    if check == "edge list":
+        return "the edge list does not match the twins (rebuild the tissue)"
+    what = {"twin of twin": "twin of twin is not the half-edge itself",
+            "src of next": "next does not start where the half-edge ends (src[next] != tgt)",
+            "prev of next": "prev[next[h]] != h",
+            "cell of next": "next leaves the cell (cell[next] != cell)"}[check]
+    return f"half-edge {index}: {what}"
 
 
 def _first_failure(what: str, mask: np.ndarray) -> None:
