@@ -74,3 +74,42 @@ def test_measured_observables_read_as_items_and_attributes():
     assert obs.q == obs["q"] and set(obs) == set(OBSERVABLES)
     with pytest.raises(AttributeError, match="no observable"):
         obs.not_there
+
+
+def _state(tissue, model):
+    from vertexflow.analysis import State, T1RateCounter
+
+    return State(tissue, model, model.geometry(tissue), 0, 0.0, 1.0, 0.01,
+                 T1RateCounter(tissue.n_cells))
+
+
+def test_observables_measured_on_threads_are_the_ones_of_one_thread():
+    """measure(state, threads) computes every observable as on one thread, a few at a time
+    (the records of threaded runs of large tissues): the same values, bit for bit, in the
+    table's order."""
+    from vertexflow.analysis import measure
+
+    tissue = vf.voronoi(300, seed=4)
+    model = vf.VertexModel(beta=0.45)
+    vf.Simulation(tissue, model, threads=1).run(300)  # a fluid: clusters, flips
+    one = measure(_state(tissue, model))
+    for threads in (2, 3):
+        many = measure(_state(tissue, model), threads)
+        assert list(many) == list(OBSERVABLES) == list(one)
+        for name in one:
+            np.testing.assert_array_equal(np.asarray(many[name]), np.asarray(one[name]), name)
+    assert one["Z"] > 3.0, "no vertex clusters: Z checks little"
+
+
+def test_an_error_of_an_observable_measured_on_threads_reaches_the_caller():
+    from vertexflow.analysis import measure
+
+    def fails(state):
+        raise ValueError("this observable fails")
+
+    register(Observable("fails", fails, "f8", "1", "always fails"))
+    try:
+        with pytest.raises(ValueError, match="this observable fails"):
+            measure(_state(vf.voronoi(50, seed=1), vf.VertexModel()), 2)
+    finally:
+        unregister("fails")
