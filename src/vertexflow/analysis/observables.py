@@ -13,7 +13,6 @@ gamma/(K_A A0), energy K_A A0^2, stress K_A A0.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -189,37 +188,9 @@ class Observables(Mapping):
                                  f"{', '.join(self.__dict__.get('values', {}))}") from None
 
 
-def measure(state: State, threads: int = 1) -> Observables:
-    """Every observable of :data:`OBSERVABLES` at ``state``.
-
-    With ``threads`` > 1 (the records of a threaded run of a large tissue) the observables
-    are measured that many at a time, on threads of a pool kept for the purpose: their
-    kernels release the GIL, so that at 10^5 cells the hexatic order and the vertex
-    clusters, for instance, run on two cores at once.  Each observable is computed as on
-    one thread, so the values are the same; a registered function must then only read the
-    state (as every function of the table does).  The shared cell polygons are made first.
-    """
-    if threads <= 1:
-        return Observables({name: entry.value(state) for name, entry in OBSERVABLES.items()})
-    state.polygons  # noqa: B018 - made once, before the threads that share it
-    pool = _measuring_pool(threads)
-    pending = {name: pool.submit(entry.value, state) for name, entry in OBSERVABLES.items()}
-    return Observables({name: future.result() for name, future in pending.items()})
-
-
-_POOLS: dict[int, Any] = {}
-# a forked child has none of its parent's threads: it makes pools of its own
-os.register_at_fork(after_in_child=_POOLS.clear)
-
-
-def _measuring_pool(threads: int):
-    """The thread pool of :func:`measure` with ``threads`` workers (made on first use; its
-    idle threads cost nothing between records)."""
-    if threads not in _POOLS:
-        from concurrent.futures import ThreadPoolExecutor
-
-        _POOLS[threads] = ThreadPoolExecutor(threads, thread_name_prefix="vertexflow-measure")
-    return _POOLS[threads]
+def measure(state: State) -> Observables:
+    """Every observable of :data:`OBSERVABLES` at ``state``."""
+    return Observables({name: entry.value(state) for name, entry in OBSERVABLES.items()})
 
 
 def markdown_table() -> str:

@@ -382,8 +382,5 @@ class Simulation:
         bad = fill_geometry(self.tissue, g, self.model.shape_code, check)
         if bad >= 0:
             raise self._blow_up(self.step, bad)
-        # a large tissue's observables on numba's threads (the run's while it runs)
-        threads = (numba.get_num_threads()
-                   if self.tissue.n_cells >= defaults.PARALLEL_MIN_CELLS else 1)
         return measure(State(self.tissue, self.model, g, self.step, self.time, self.gamma,
-                             self.z_threshold, self.t1), threads)
+                             self.z_threshold, self.t1))
