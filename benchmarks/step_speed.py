@@ -19,7 +19,12 @@ prints, in one run:
 * ``writer``: the step with a :class:`~vertexflow.TrajectoryWriter` attached, as a
   default command-line run writes (records every 100 steps, frames every 1000), at
   N = 1000;
-* ``2 thr``: the speed-up of the step on two threads over one (N >= 10^4).
+* ``2 thr``: the speed-up of the step on two threads over one (N >= 10^4), the best
+  chunks of at least ``--thread-repeats`` rounds (and ``--seconds``): a step on two
+  threads waits for the slower of them at every parallel pass, so a busy host spoils
+  more of its chunks than of the one-thread chunks (in two series of 8 rounds at 10^5
+  cells, the median two-thread chunk took 1.35 and 1.56 times the best one, the median
+  one-thread chunk 1.09 and 1.42 times).
 
 Then the start-up: ``import vertexflow``, a cold start (empty numba cache: import, a
 100-cell tissue prepared stress-free and 100 steps; the process that compiles the kernels
@@ -239,7 +244,8 @@ def measure_point(n: int, beta: float, args) -> dict:
             sim.threads = threads
             sim.run(steps)
 
-        one, two = interleaved_best([lambda: on(1), lambda: on(2)], args.repeats, args.seconds)
+        one, two = interleaved_best([lambda: on(1), lambda: on(2)], args.thread_repeats,
+                                    args.seconds)
         sim.threads = 1
         row["threads"] = one / two
     return row
@@ -330,6 +336,8 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=60_000, help="warm-up steps (N <= 1000)")
     parser.add_argument("--repeats", type=int, default=5,
                         help="least number of interleaved timed chunks")
+    parser.add_argument("--thread-repeats", type=int, default=9,
+                        help="least number of interleaved chunks on one and two threads")
     parser.add_argument("--seconds", type=float, default=3.0,
                         help="least seconds over which the chunks of a point are timed")
     parser.add_argument("--states", type=Path, default=None,
