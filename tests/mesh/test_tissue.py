@@ -369,7 +369,7 @@ def _first(mask) -> int:
 
 
 def _link_corruptions():
-    """(name, corrupt(t), expected message(t)) for every check of LINK_CHECKS, each
+    """(name, corrupt(t), expected message(t)) for every check of LINK_FAILURES, each
     failing alone; the expected half-edge is found by the check's NumPy definition."""
     def index_of(t):
         return np.arange(t.n_half_edges)
@@ -417,9 +417,9 @@ def _link_corruptions():
 def test_every_link_check_names_its_first_failure(name, corrupt, message):
     """The one-kernel checks of check_arrays (vertexflow._kernels.links) give the message,
     and the first failing half-edge, of the check's NumPy definition."""
-    from vertexflow._kernels.links import LINK_CHECKS
+    from vertexflow._kernels.links import LINK_FAILURES
 
-    assert name in LINK_CHECKS or f"{name} range" in LINK_CHECKS
+    assert len(_link_corruptions()) == len(LINK_FAILURES), "a check without its corruption"
     t = vf.hexagonal(30, seed=1)
     t.check_arrays()
     corrupt(t)

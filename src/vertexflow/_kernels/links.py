@@ -11,16 +11,29 @@ from __future__ import annotations
 from . import kernel
 
 #: The checks of :func:`first_link_failures`, in the order in which
-#: ``Tissue.check_arrays`` reports them: ranges of the index arrays, then links.
-LINK_CHECKS = ("he_src range", "he_tgt range", "he_next range", "he_prev range",
-               "he_twin range", "cell_he range", "he_cell range", "twin of twin",
-               "src of next", "prev of next", "cell of next", "edge list")
+#: ``Tissue.check_arrays`` reports them (ranges of the index arrays, then links), as the
+#: messages it raises: ``str.format`` fields ``index`` (the first failing half-edge),
+#: ``last_vertex``, ``last_half_edge`` and ``last_cell`` (the largest valid indices).
+LINK_FAILURES = (
+    "he_src holds indices outside 0..{last_vertex}",
+    "he_tgt holds indices outside 0..{last_vertex}",
+    "he_next holds indices outside 0..{last_half_edge}",
+    "he_prev holds indices outside 0..{last_half_edge}",
+    "he_twin holds indices outside 0..{last_half_edge}",
+    "cell_he holds indices outside 0..{last_half_edge}",
+    "he_cell holds values outside -1..{last_cell}",
+    "half-edge {index}: twin of twin is not the half-edge itself",
+    "half-edge {index}: next does not start where the half-edge ends (src[next] != tgt)",
+    "half-edge {index}: prev[next[h]] != h",
+    "half-edge {index}: next leaves the cell (cell[next] != cell)",
+    "the edge list does not match the twins (rebuild the tissue)",
+)
 
 
 @kernel
 def first_link_failures(he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
                         n_verts, n_cells, first):
-    """Fill ``first`` (one entry per :data:`LINK_CHECKS`) with the first index that fails
+    """Fill ``first`` (one entry per :data:`LINK_FAILURES`) with the first index that fails
     each check, or -1.
 
     Ranges: ``he_src``, ``he_tgt`` in ``0..n_verts - 1``, ``he_next``, ``he_prev``,

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._kernels.links import LINK_CHECKS, first_link_failures
+from .._kernels.links import LINK_FAILURES, first_link_failures
 from .._kernels.order import renumber_kernel
 from ..errors import MeshError
 from .box import Box
@@ -293,15 +293,16 @@ class Tissue:
         if not np.all(np.isfinite(self.positions)):
             bad = int(np.flatnonzero(~np.isfinite(self.positions).all(axis=1))[0])
             raise MeshError(f"vertex {bad} has a non-finite position {self.positions[bad]}")
-        first = np.empty(len(LINK_CHECKS), dtype=np.int64)
+        first = np.empty(len(LINK_FAILURES), dtype=np.int64)
         edges = self.edges
         first_link_failures(self.he_src, self.he_tgt, self.he_cell, self.he_next, self.he_prev,
                             self.he_twin, self.cell_he, edges, n_v, n_c, first)
-        for check, index in zip(LINK_CHECKS, first):
+        for message, index in zip(LINK_FAILURES, first):
             if index >= 0:
-                raise MeshError(_link_failure(check, int(index), n_v, n_h, n_c))
+                raise MeshError(message.format(index=index, last_vertex=n_v - 1,
+                                               last_half_edge=n_h - 1, last_cell=n_c - 1))
         if edges.shape != (n_h // 2,):
-            raise MeshError(_link_failure("edge list", 0, n_v, n_h, n_c))
+            raise MeshError(LINK_FAILURES[-1])
 
     def validate(self) -> None:
         """Check every mesh invariant; raise :class:`MeshError` naming the first that fails.
@@ -447,24 +448,6 @@ def _cycle_labels(next_: np.ndarray) -> np.ndarray:
             return label
         label = new
         jump = jump[jump]
-
-
-def _link_failure(check: str, index: int, n_verts: int, n_half: int, n_cells: int) -> str:
-    """The message of a failed check of :data:`~vertexflow._kernels.links.LINK_CHECKS` at
-    ``index``."""
-    if check.endswith(" range"):
-        name = check[:-len(" range")]
-        if name == "he_cell":
-            return f"he_cell holds values outside -1..{n_cells - 1}"
-        n = n_verts if name in ("he_src", "he_tgt") else n_half
-        return f"{name} holds indices outside 0..{n - 1}"
-    if check == "edge list":
-        return "the edge list does not match the twins (rebuild the tissue)"
-    what = {"twin of twin": "twin of twin is not the half-edge itself",
-            "src of next": "next does not start where the half-edge ends (src[next] != tgt)",
-            "prev of next": "prev[next[h]] != h",
-            "cell of next": "next leaves the cell (cell[next] != cell)"}[check]
-    return f"half-edge {index}: {what}"
 
 
 def _first_failure(what: str, mask: np.ndarray) -> None:
