@@ -16,13 +16,24 @@ K_A, A0, K_P, P0, BETA = range(5)
 
 
 @inner_kernel
+def cell_load(params, a, p, q_xx, q_xy):
+    """The load of one cell of area ``a``, perimeter ``p`` and active shape tensor
+    ``(q_xx, q_xy)``: its stress ``Sigma = K_A (A - A0) I - beta Q`` as (xx, xy, yy) and
+    its tension ``T = K_P (P - P0)`` (units of K_A A0 and K_A A0^(3/2)).  ``params`` is
+    the parameter vector, as the array or as a tuple of its five floats.  The one
+    definition of these coefficients: the force pass (:func:`cell_coefficients`) and the
+    T1 trials, which evaluate them for the cells of a flip not yet made
+    (:mod:`vertexflow._kernels.t1`), call it."""
+    pressure = params[K_A] * (a - params[A0])
+    return (pressure - params[BETA] * q_xx, -params[BETA] * q_xy,
+            pressure + params[BETA] * q_xx, params[K_P] * (p - params[P0]))
+
+
+@inner_kernel
 def cell_coefficients(area, perimeter, q_active, params, area_stress, tension, c):
     """Fill row ``c`` of the outputs of :func:`model_cell_coefficients`."""
-    pressure = params[K_A] * (area[c] - params[A0])
-    area_stress[c, 0] = pressure - params[BETA] * q_active[c, 0]
-    area_stress[c, 1] = -params[BETA] * q_active[c, 1]
-    area_stress[c, 2] = pressure + params[BETA] * q_active[c, 0]
-    tension[c] = params[K_P] * (perimeter[c] - params[P0])
+    (area_stress[c, 0], area_stress[c, 1], area_stress[c, 2],
+     tension[c]) = cell_load(params, area[c], perimeter[c], q_active[c, 0], q_active[c, 1])
 
 
 @kernel
@@ -41,7 +52,8 @@ def edge_force(sxx, sxy, syy, tt, ex, ey, inv):
     ``(ax + tx, ay + ty)``, the target ``(ax - tx, ay - ty)`` (the rule of
     :func:`distribute_forces`).  ``(sxx, sxy, syy)`` is ``Sigma_1 - Sigma_2``, ``tt`` is
     ``T_1 + T_2`` and ``(ex, ey)``, ``inv`` the edge vector and its inverse length.
-    Scalars only, so that LLVM inlines it."""
+    Scalars only, so that LLVM inlines it; the T1 trials call it too, for the edges of a
+    flip not yet made (:mod:`vertexflow._kernels.t1`)."""
     # -(Sigma_1 - Sigma_2) . perp(e)/2 with perp(e) = (ey, -ex)
     ax = -0.5 * (sxx * ey - sxy * ex)
     ay = -0.5 * (sxy * ey - syy * ex)

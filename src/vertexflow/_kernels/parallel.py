@@ -48,7 +48,7 @@ from .t1 import (_decide_block, _entry, _scalar, require_listed_edges, short_ent
 # the twin of min_image
 _INLINED = inline_twins({f.py_func.__name__: f.py_func
                          for f in (min_image, geometry.update_edge, geometry._edge_shape,
-                                   forces.cell_coefficients)})
+                                   forces.cell_load, forces.cell_coefficients)})
 _update_edge = _INLINED["update_edge"]
 _edge_shape_inline = _INLINED["_edge_shape"]
 _cell_coefficients = _INLINED["cell_coefficients"]

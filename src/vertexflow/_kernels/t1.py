@@ -9,15 +9,16 @@ from numba import njit, uint64
 
 from . import inline_twins, inner_kernel, kernel
 from .box import box_scalars, wrap
-from .forces import A0, BETA, K_A, K_P, P0
+from .forces import A0, BETA, K_A, K_P, P0, cell_load, edge_force
 from .geometry import _edge_shape, _inertia_q, update_edge
 from .memory import TRIAL_PREFETCH_DISTANCE, PREFETCH_MIN_EDGES, prefetch, require_columns
 
 #: Decorator of the small helpers that index arrays for a trial: numba inlines them.
 _scalar = njit(cache=True, inline="always", error_model="numpy")
 
-#: The trial's arithmetic (name -> Python function), registered by :func:`_trial_math`.
-_TRIAL_MATH = {}
+#: The trial's arithmetic (name -> Python function), registered by :func:`_trial_math`,
+#: with the force rule it shares with the force pass.
+_TRIAL_MATH = {f.py_func.__name__: f.py_func for f in (cell_load, edge_force)}
 
 
 def _trial_math(function):
@@ -524,24 +525,18 @@ def _changed_cell(cell, old, new):
 
 @_trial_math
 def _cell_load(model, cell):
-    """Stress ``K_A (A - A0) I - beta Q`` as (xx, xy, yy) and tension ``K_P (P - P0)`` of a
-    cell given as (A, P, Q_xx, Q_xy); ``model`` is the parameter vector as a tuple."""
-    pressure = model[K_A] * (cell[0] - model[A0])
-    return (pressure - model[BETA] * cell[2], -model[BETA] * cell[3],
-            pressure + model[BETA] * cell[2], model[K_P] * (cell[1] - model[P0]))
+    """:func:`~vertexflow._kernels.forces.cell_load` of a cell given as (A, P, Q_xx, Q_xy)."""
+    return cell_load(model, cell[0], cell[1], cell[2], cell[3])
 
 
 @_trial_math
 def _edge_pull(left, right, ex, ey, inv):
     """The force ``(fx, fy)`` of one edge (vector ``e``, inverse length ``inv``, cells
     ``left`` and ``right`` as their :func:`_cell_load`) on its source vertex: the rule of
-    :func:`~vertexflow._kernels.forces.distribute_forces`."""
-    sxx = left[0] - right[0]
-    sxy = left[1] - right[1]
-    syy = left[2] - right[2]
-    tt = left[3] + right[3]
-    return (-0.5 * (sxx * ey - sxy * ex) + tt * ex * inv,
-            -0.5 * (sxy * ey - syy * ex) + tt * ey * inv)
+    :func:`~vertexflow._kernels.forces.edge_force`."""
+    ax, ay, tx, ty = edge_force(left[0] - right[0], left[1] - right[1], left[2] - right[2],
+                                left[3] + right[3], ex, ey, inv)
+    return ax + tx, ay + ty
 
 
 @_trial_math
