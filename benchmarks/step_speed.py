@@ -24,7 +24,12 @@ prints, in one run:
   threads waits for the slower of them at every parallel pass, so a busy host spoils
   more of its chunks than of the one-thread chunks (in two series of 8 rounds at 10^5
   cells, the median two-thread chunk took 1.35 and 1.56 times the best one, the median
-  one-thread chunk 1.09 and 1.42 times).
+  one-thread chunk 1.09 and 1.42 times);
+* ``host``: the control of ``2 thr``, timed in the same rounds: the yardstick on one copy
+  of the tissue against two copies at once, one per thread (:func:`yardstick_pair`), as
+  ``2 * one / two``.  Two independent runs that share only the cores and the memory
+  bandwidth give 2.00 on a host that lends both cores; well below that, the host, not the
+  step, bounded ``2 thr`` in those minutes.
 
 Then the start-up: ``import vertexflow``, a cold start (empty numba cache: import, a
 100-cell tissue prepared stress-free and 100 steps; the process that compiles the kernels
@@ -68,7 +73,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", str(min(2, os.cpu_count() or 1)))
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
-from numba import njit  # noqa: E402
+from numba import njit, prange  # noqa: E402
 
 import vertexflow as vf  # noqa: E402
 from vertexflow.defaults import PARALLEL_MIN_CELLS, frame_every_for  # noqa: E402
@@ -132,6 +137,17 @@ def yardstick(positions, he_src, he_tgt, he_next, cell_he, lx, ly, K_A, A0, K_P,
         for v in range(positions.shape[0]):
             positions[v, 0] += dt * forces[v, 0]
             positions[v, 1] += dt * forces[v, 1]
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def yardstick_pair(positions, he_src, he_tgt, he_next, cell_he, lx, ly, K_A, A0, K_P, P0, dt,
+                   n_steps, forces):
+    """:func:`yardstick` on two copies of a tissue at once (``positions`` and ``forces``
+    of shape (2, V, 2)), one copy per thread: two independent runs, which share nothing
+    but the host's two cores and its memory bandwidth."""
+    for copy in prange(2):
+        yardstick(positions[copy], he_src, he_tgt, he_next, cell_he, lx, ly, K_A, A0, K_P, P0,
+                  dt, n_steps, forces[copy])
 
 
 def tile(tissue: vf.Tissue, kx: int, ky: int) -> vf.Tissue:
@@ -244,10 +260,26 @@ def measure_point(n: int, beta: float, args) -> dict:
             sim.threads = threads
             sim.run(steps)
 
-        one, two = interleaved_best([lambda: on(1), lambda: on(2)], args.thread_repeats,
-                                    args.seconds)
+        # the host's own two-thread capacity in the same minutes: the yardstick on one
+        # copy of the tissue against two copies at once, one per thread
+        pair = np.stack([ref.positions, ref.positions])
+        pair_forces = np.zeros_like(pair)
+        yard_steps = max(1, steps // 2)
+
+        def yard_one():
+            yard(yard_steps)
+
+        def yard_two():
+            yardstick_pair(pair, *links, box.Lx, box.Ly, model.K_A, model.A0, model.K_P,
+                           model.P0, 0.01, yard_steps, pair_forces)
+
+        yard_two()  # compile (or load the cache)
+        one, two, single, double = interleaved_best(
+            [lambda: on(1), lambda: on(2), yard_one, yard_two], args.thread_repeats,
+            args.seconds)
         sim.threads = 1
         row["threads"] = one / two
+        row["host"] = 2.0 * single / double
     return row
 
 
@@ -356,7 +388,7 @@ def main() -> None:
             rows.append(measure_point(n, beta, args))
             print(f"  measured N = {n}, beta = {beta}", file=sys.stderr, flush=True)
     print(f"{'N':>7} {'beta':>5} {'flips':>7} {'short':>6} {'us/step':>9} {'yard':>8} "
-          f"{'ratio':>6} {'cell/1e3':>8} {'writer':>7} {'2 thr':>6}")
+          f"{'ratio':>6} {'cell/1e3':>8} {'writer':>7} {'2 thr':>6} {'host':>5}")
     ratio_1000 = {row["beta"]: row["us"] / row["yard"] for row in rows if row["n"] == 1000}
     for row in rows:
         n, beta = row["n"], row["beta"]
@@ -364,10 +396,13 @@ def main() -> None:
         per_cell = f"{ratio / ratio_1000[beta]:.2f}" if beta in ratio_1000 else "-"
         writer = f"{row['writer']:.2f}" if "writer" in row else "-"
         threads = f"{row['threads']:.2f}" if "threads" in row else "-"
+        host = f"{row['host']:.2f}" if "host" in row else "-"
         print(f"{n:>7} {beta:>5.2f} {row['flips']:>7.3f} {row['short']:>6} {row['us']:>9.1f} "
-              f"{row['yard']:>8.1f} {ratio:>6.2f} {per_cell:>8} {writer:>7} {threads:>6}")
+              f"{row['yard']:>8.1f} {ratio:>6.2f} {per_cell:>8} {writer:>7} {threads:>6} "
+              f"{host:>5}")
     print("ratio = step / yardstick; cell/1e3 = ratio / ratio at N = 1000; writer = step with a "
-          "trajectory writer / yardstick; 2 thr = speed-up on 2 threads")
+          "trajectory writer / yardstick; 2 thr = speed-up on 2 threads; host = the same for "
+          "two yardsticks at once (2.00: the host gave two full cores)")
     if not args.no_startup:
         s = startup()
         print("start-up, wall (CPU) seconds, best of fresh interpreters: "
