@@ -109,3 +109,24 @@ def test_the_edge_pass_with_prefetch_equals_the_pass_without():
     assert not np.isnan(results[0][1]).any() and results[0][0] > 0
     for a, b in zip(*results):
         np.testing.assert_array_equal(a, b)
+
+
+def test_large_tissues_fill_the_stress_coefficients_in_the_cell_pass_with_the_same_bits():
+    """In tissues of at least CELL_LOADS_MIN_CELLS cells the step a run switches to
+    (``advance_vectorized``) fills the stress coefficients in its cell pass, and those of
+    the four cells of every flip again after the sweep: its steps, with flips and under a
+    shear rate, are those of ``advance`` (a separate pass of the coefficients) bit for bit."""
+    from vertexflow._kernels import integrate
+    from vertexflow._kernels.memory import CELL_LOADS_MIN_CELLS
+
+    tissue = vf.voronoi(CELL_LOADS_MIN_CELLS, seed=4)
+    model = vf.VertexModel(beta=0.45)
+    runs = []
+    for kernel in (integrate.advance, integrate.advance_vectorized):
+        sim = vf.Simulation(tissue.copy(), model, threads=1)
+        sim._kernel = lambda kernel=kernel: kernel
+        sim.run(30, strain_rate=0.01)
+        runs.append((sim.tissue.positions, sim.tissue.he_next, sim.t1.n_total))
+    assert runs[0][2] > 20, "too few flips: the test checks little of the refresh after them"
+    for a, b in zip(*runs):
+        np.testing.assert_array_equal(a, b)

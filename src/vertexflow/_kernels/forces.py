@@ -47,6 +47,19 @@ def model_cell_coefficients(area, perimeter, q_active, params, area_stress, tens
 
 
 @inner_kernel
+def flip_cell_coefficients(area, perimeter, q_active, params, area_stress, tension, log_cells,
+                           first, last):
+    """Fill the rows of :func:`model_cell_coefficients` again for the four cells of each
+    flip logged in ``log_cells[first:last]``: the time steps that compute the
+    coefficients with the shapes, before their T1 sweep, bring them up to date after it
+    (a flip changes the shapes of its four cells only)."""
+    for j in range(first, last):
+        for i in range(4):
+            cell_coefficients(area, perimeter, q_active, params, area_stress, tension,
+                              log_cells[j, i])
+
+
+@inner_kernel
 def edge_force(sxx, sxy, syy, tt, ex, ey, inv):
     """The force of one edge on its ends, as ``(ax, ay, tx, ty)``: the source vertex gets
     ``(ax + tx, ay + ty)``, the target ``(ax - tx, ay - ty)`` (the rule of

@@ -16,6 +16,7 @@ from numba import uint64
 
 from . import inner_kernel, kernel
 from .box import box_scalars, min_image, wrap
+from .forces import A0, BETA, K_A, K_P, P0, cell_coefficients
 from .memory import EDGE_PREFETCH_DISTANCE, EDGE_PREFETCH_MIN_EDGES, prefetch, require_columns
 
 @inner_kernel
@@ -289,6 +290,36 @@ geometry_kernel = _geometry_kernel(True)
 #: :data:`geometry_kernel` for the edge shape tensor only (``shape_code`` 0, unchecked): the
 #: geometry of the default kernels and of every Python call with the edge tensor.
 edge_geometry_kernel = _geometry_kernel(False)
+
+
+@inner_kernel
+def edge_geometry_loads_kernel(positions, he_src, he_tgt, he_next, he_twin, cell_he, edges, box,
+                               edge_vec, edge_len, edge_inv, area, perimeter, q_edge, q_active,
+                               short, params, area_stress, tension):
+    """:data:`edge_geometry_kernel` without centres, with the stress coefficients of
+    :func:`~vertexflow._kernels.forces.model_cell_coefficients` filled in the same pass
+    over the cells as their shapes, for the edge shape tensor: the geometry of the
+    one-thread time step of tissues larger than the caches
+    (:data:`~vertexflow._kernels.memory.CELL_LOADS_MIN_CELLS`), where each pass streams
+    the cells from memory.  The same values bit for bit.  Returns ``(bad, n_short)``."""
+    n_short = edge_vectors_kernel(positions, he_src, he_tgt, he_twin, edges, box, edge_vec,
+                                  edge_len, edge_inv, short)
+    require_columns(edge_vec, 2)
+    require_columns(q_edge, 2)
+    require_columns(q_active, 2)
+    require_columns(area_stress, 3)
+    # a tuple, which stays in registers (LLVM reloads an array's entries after every store)
+    model = (params[K_A], params[A0], params[K_P], params[P0], params[BETA])
+    bad = -1
+    for ci in range(cell_he.shape[0]):
+        c = uint64(ci)
+        if not _edge_shape(he_next, cell_he, edge_vec, edge_len, edge_inv, area, perimeter,
+                           q_edge, c) and bad < 0:
+            bad = ci
+        q_active[c, 0] = q_edge[c, 0]
+        q_active[c, 1] = q_edge[c, 1]
+        cell_coefficients(area, perimeter, q_active, model, area_stress, tension, c)
+    return bad, n_short
 
 
 @kernel

@@ -27,8 +27,9 @@ import numpy as np
 
 from . import kernel
 
-from .forces import add_edge_forces, model_cell_coefficients
-from .geometry import edge_geometry_kernel, geometry_kernel
+from .forces import add_edge_forces, flip_cell_coefficients, model_cell_coefficients
+from .geometry import edge_geometry_kernel, edge_geometry_loads_kernel, geometry_kernel
+from .memory import CELL_LOADS_MIN_CELLS
 from .t1 import (require_listed_edges, t1_sweep, t1_sweep_in_place, trial_decisions,
                  trials_in_place)
 
@@ -47,10 +48,16 @@ def _advance_kernel(vectorized_trials: bool, any_shape: bool):
     :data:`~vertexflow._kernels.t1.t1_sweep_in_place`, or with ``vectorized_trials``,
     which uses decisions, :data:`~vertexflow._kernels.t1.t1_sweep`) and raises ValueError
     for another.
+    With ``vectorized_trials`` (and without ``any_shape``) a tissue of at least
+    :data:`~vertexflow._kernels.memory.CELL_LOADS_MIN_CELLS` cells also fills the stress
+    coefficients in the cell pass
+    (:func:`~vertexflow._kernels.geometry.edge_geometry_loads_kernel`) and those of the four
+    cells of every flip again after the sweep, one pass less over cells that do not fit
+    the caches; the same bits.
     Both flags are constants of the compiled kernel, so that :func:`advance`, the kernel
     of a default run, compiles neither the vectorized loop (seconds, see
     :mod:`vertexflow.dynamics.background`) nor the trial flips and inertia tensors (about
-    1.5 s) nor the sweep's use of decisions."""
+    1.5 s) nor the sweep's use of decisions nor that cell pass."""
 
     @kernel
     def advance(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_twin, cell_he, edges,
@@ -89,13 +96,26 @@ def _advance_kernel(vectorized_trials: bool, any_shape: bool):
         area_stress = np.empty((cell_he.shape[0], 3))
         tension = np.empty(cell_he.shape[0])
         forces = np.zeros((n_verts, 2))  # zeroed again by the Euler loop, which reads them
+        # a tissue larger than the caches: the stress coefficients in the cell pass, and
+        # those of the cells of every flip again after the sweep (the kernel a run
+        # switches to; the cold start's compiles no such pass)
+        loads_in_cell_pass = False
+        if vectorized_trials:  # a constant
+            loads_in_cell_pass = cell_he.shape[0] >= CELL_LOADS_MIN_CELLS
         for k in range(n_steps):
+            n_before = n_logged
             # np.bool_: a literal False would compile a second specialisation of the kernel
             if any_shape:  # a constant picks the geometry and the sweep
                 bad, n_short = geometry_kernel(positions, he_src, he_tgt, he_next, he_twin,
                                                cell_he, edges, box, shape_code, np.bool_(False),
                                                edge_vec, edge_len, edge_inv, area, perimeter,
                                                q_edge, q_active, centre, t1_threshold)
+            elif loads_in_cell_pass:
+                bad, n_short = edge_geometry_loads_kernel(positions, he_src, he_tgt, he_next,
+                                                          he_twin, cell_he, edges, box, edge_vec,
+                                                          edge_len, edge_inv, area, perimeter,
+                                                          q_edge, q_active, t1_threshold,
+                                                          params, area_stress, tension)
             else:
                 bad, n_short = edge_geometry_kernel(positions, he_src, he_tgt, he_next, he_twin,
                                                     cell_he, edges, box, shape_code,
@@ -135,7 +155,11 @@ def _advance_kernel(vectorized_trials: bool, any_shape: bool):
                                                       short[:n_listed])
                 if bad >= 0:
                     return k, BAD_CELL, bad, n_logged
-            model_cell_coefficients(area, perimeter, q_active, params, area_stress, tension)
+            if loads_in_cell_pass:
+                flip_cell_coefficients(area, perimeter, q_active, params, area_stress, tension,
+                                       log_cells, n_before, n_logged)
+            else:
+                model_cell_coefficients(area, perimeter, q_active, params, area_stress, tension)
             add_edge_forces(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_inv,
                             area_stress, tension, forces)
             for i in range(n_verts):

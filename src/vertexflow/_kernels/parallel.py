@@ -36,7 +36,7 @@ from numba import njit, prange, uint64
 
 from . import forces, geometry, inline_twins, inner_kernel, kernel
 from .box import box_scalars, min_image
-from .forces import add_edge_forces
+from .forces import add_edge_forces, flip_cell_coefficients
 from .geometry import _inertia_q
 from .integrate import BAD_CELL, LOG_FULL, OK
 from .memory import require_columns
@@ -328,10 +328,9 @@ def advance_parallel(positions, he_src, he_tgt, he_cell, he_next, he_prev, he_tw
             if n_logged > n_before:  # flips change the edges of their ends
                 split[2] = update_split(he_src, he_prev, he_twin, edges, n_parts,
                                         log_edge[n_before:n_logged], owner, shared, split[2])
-                for j in range(n_before, n_logged):  # and the shapes of their four cells
-                    for i in range(4):
-                        _cell_coefficients(area, perimeter, q_active, params, area_stress,
-                                           tension, log_cells[j, i])
+                # and the shapes of their four cells
+                flip_cell_coefficients(area, perimeter, q_active, params, area_stress, tension,
+                                       log_cells, n_before, n_logged)
             if bad >= 0:
                 return k, BAD_CELL, bad, n_logged
         forces_parallel(he_src, he_tgt, he_cell, he_twin, edges, edge_vec, edge_inv,
