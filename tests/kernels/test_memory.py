@@ -1,5 +1,6 @@
 """The memory helpers of the hot kernels (``vertexflow._kernels.memory``): the row-length
-guards and the software prefetch of the trial gathers."""
+guards, the software prefetches, and the paths that large tissues take (prefetches, the
+stress coefficients in the cell pass), which must give the bits of the others."""
 
 import numpy as np
 import pytest

@@ -48,9 +48,10 @@ PREFETCH_MIN_EDGES = 30_000
 #: Tissues of at least this many cells (3 * 10^4, as for the edge pass's prefetches), whose
 #: arrays do not fit the caches, compute the stress coefficients of every cell in the cell
 #: pass of the time step, one pass less over the cells
-#: (:func:`~vertexflow._kernels.geometry.edge_geometry_loads_kernel`): the one-thread step
-#: at 10^5 cells 4 % faster; at 10^4 cells it gained nothing (1.00-1.02 against the
-#: separate pass), and at 1000 cells, where that pass costs about 1 µs, it cost 3-4 %.
+#: (:func:`~vertexflow._kernels.geometry.edge_geometry_loads_kernel`): the one-thread solid
+#: step at 10^5 cells 3-5 % faster (no change measurable where the T1 trials dominate); at
+#: 10^4 cells it gained nothing (1.00-1.02 against the separate pass), and at 1000 cells,
+#: where that pass costs about 1 µs, it cost 3-4 %.
 CELL_LOADS_MIN_CELLS = 30_000
 
 
