@@ -47,7 +47,8 @@ PREFETCH_MIN_EDGES = 30_000
 
 #: Tissues of at least this many cells (3 * 10^4, as for the edge pass's prefetches), whose
 #: arrays do not fit the caches, compute the stress coefficients of every cell in the cell
-#: pass of the time step, one pass less over the cells
+#: pass of the one-thread step that runs of the lengthening and energy rules switch to
+#: (``advance_vectorized``), one pass less over the cells
 #: (:func:`~vertexflow._kernels.geometry.edge_geometry_loads_kernel`): the one-thread solid
 #: step at 10^5 cells 3-5 % faster (no change measurable where the T1 trials dominate); at
 #: 10^4 cells it gained nothing (1.00-1.02 against the separate pass), and at 1000 cells,
